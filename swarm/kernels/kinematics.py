@@ -1,0 +1,85 @@
+"""Unicycle motion: exact arc integration and the Kanayama tracking law (SPEC §1-2).
+
+Perfect velocity tracking is assumed [seed]: the (v, omega) a controller or the
+tracker asks for, clipped to the robot's limits, is what the robot does during
+the step, so integrating along the arc is exact (no Euler drift).
+"""
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True)
+def wrap_angle(a):
+    """Angle wrapped to (-pi, pi]."""
+    a = math.fmod(a + math.pi, 2.0 * math.pi)
+    if a <= 0.0:
+        a += 2.0 * math.pi
+    return a - math.pi
+
+
+@njit(cache=True)
+def arc_displacement(theta, v, omega, dt):
+    """(dx, dy) of a unicycle moving at (v, omega) for dt from heading theta.
+
+    Exact: for omega != 0 the path is a circle of radius v / omega; a series
+    is used near omega = 0, where the closed form loses precision.
+    """
+    phi = omega * dt
+    if abs(phi) < 1e-6:
+        # sin(phi)/phi and (1 - cos phi)/phi to O(phi^4)
+        s = dt * (1.0 - phi * phi / 6.0)
+        c = dt * (phi / 2.0 - phi * phi * phi / 24.0)
+    else:
+        s = math.sin(phi) / omega
+        c = (1.0 - math.cos(phi)) / omega
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    return v * (ct * s - st * c), v * (st * s + ct * c)
+
+
+@njit(cache=True)
+def integrate_arc(xy, theta, v, omega, dt, out_xy, out_theta):
+    """Advance unicycles exactly along their arcs for one step.
+
+    xy (n, 2) m; theta (n,) rad; v (n,) m/s; omega (n,) rad/s; dt s.
+    Writes out_xy (n, 2) and out_theta (n,) (wrapped); may alias the inputs.
+    """
+    for i in range(xy.shape[0]):
+        dx, dy = arc_displacement(theta[i], v[i], omega[i], dt)
+        out_xy[i, 0] = xy[i, 0] + dx
+        out_xy[i, 1] = xy[i, 1] + dy
+        out_theta[i] = wrap_angle(theta[i] + omega[i] * dt)
+
+
+@njit(cache=True)
+def clip(x, lo, hi):
+    return lo if x < lo else (hi if x > hi else x)
+
+
+@njit(cache=True)
+def kanayama(x, y, theta, x_r, y_r, theta_r, v_r, omega_r, k_x, k_y, k_theta):
+    """Kanayama et al. (1990) tracking law: (v, omega) toward a reference posture.
+
+    Errors are taken in the robot frame:
+    x_e, y_e = R(-theta) (p_r - p), theta_e = wrap(theta_r - theta);
+    v = v_r cos(theta_e) + k_x x_e, omega = omega_r + v_r (k_y y_e + k_theta sin(theta_e)).
+    Units: k_x 1/s, k_y 1/m^2, k_theta 1/m.
+    """
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    dx = x_r - x
+    dy = y_r - y
+    x_e = ct * dx + st * dy
+    y_e = -st * dx + ct * dy
+    th_e = wrap_angle(theta_r - theta)
+    v = v_r * math.cos(th_e) + k_x * x_e
+    omega = omega_r + v_r * (k_y * y_e + k_theta * math.sin(th_e))
+    return v, omega
+
+
+@njit(cache=True)
+def differential_drive(v_left, v_right, wheel_base):
+    """(v, omega) of a differential-drive robot from its wheel speeds (m/s)."""
+    return 0.5 * (v_left + v_right), (v_right - v_left) / wheel_base

@@ -1,0 +1,82 @@
+"""Counter-based random numbers: every draw is a pure function of identifiers.
+
+``uniform(seed, stream, robot, step, draw)`` hashes its five integer arguments
+with a SplitMix64-style finaliser chain, so a run's randomness does not depend
+on the order in which robots are processed, the number of threads, the driver
+(compiled or Python) or the process that runs it (SPEC §1).
+
+A stateful generator (``np.random.Generator``) was rejected: its stream would
+have to be threaded through every kernel and would tie results to call order.
+
+Stream identifiers live in the table below. Built-in controllers use 100-199,
+plugins use ids >= 200.
+"""
+
+import numpy as np
+from numba import njit
+
+# ---- stream table ----------------------------------------------------------
+STREAM_START_POSE = 1      # robot start poses
+STREAM_PUCK_LAYOUT = 2     # random-uniform puck layouts
+STREAM_BECKERS_TURN = 3    # Beckers-mode back-off turn angle
+STREAM_SENSOR_NOISE = 4    # sensor noise (Khepera IR)
+STREAM_SEED_DERIVE = 5     # deriving run seeds from a root seed
+STREAM_GA = 6              # genetic algorithm draws (legged)
+STREAM_CONTROLLER = 100    # first id of the built-in controllers' block (100-199)
+STREAM_PLUGIN = 200        # first id free for plugins
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+_S11 = np.uint64(11)
+_INV_2_53 = 1.0 / 9007199254740992.0
+
+
+@njit(cache=True)
+def _mix(z):
+    """SplitMix64 finaliser: a bijective avalanche of a 64-bit word."""
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    return z ^ (z >> _S31)
+
+
+@njit(cache=True)
+def hash64(seed, stream, robot, step, draw):
+    """64-bit hash of the five identifiers (each an integer >= 0 or -1)."""
+    z = _mix(np.uint64(seed) + _GOLDEN)
+    z = _mix(z ^ (np.uint64(stream) + _GOLDEN))
+    z = _mix(z ^ (np.uint64(robot + 1) * _GOLDEN))
+    z = _mix(z ^ (np.uint64(step + 1) + _M1))
+    z = _mix(z ^ (np.uint64(draw + 1) * _M2))
+    return z
+
+
+@njit(cache=True)
+def uniform(seed, stream, robot, step, draw):
+    """A float64 in [0, 1) from the top 53 bits of ``hash64``."""
+    return np.float64(hash64(seed, stream, robot, step, draw) >> _S11) * _INV_2_53
+
+
+@njit(cache=True)
+def uniform_range(seed, stream, robot, step, draw, lo, hi):
+    """A float64 in [lo, hi)."""
+    return lo + (hi - lo) * uniform(seed, stream, robot, step, draw)
+
+
+@njit(cache=True)
+def normal(seed, stream, robot, step, draw):
+    """A standard normal draw (Box-Muller over draws ``2*draw`` and ``2*draw+1``)."""
+    u1 = uniform(seed, stream, robot, step, 2 * draw)
+    u2 = uniform(seed, stream, robot, step, 2 * draw + 1)
+    return np.sqrt(-2.0 * np.log(1.0 - u1)) * np.cos(2.0 * np.pi * u2)
+
+
+def derive_seeds(root_seed: int, n: int) -> list[int]:
+    """``n`` run seeds derived from one root seed, each below 2**63."""
+    if root_seed < 0:
+        raise ValueError(f"root_seed must be >= 0, got {root_seed}")
+    return [int(hash64(root_seed, STREAM_SEED_DERIVE, -1, i, 0) >> np.uint64(1))
+            for i in range(n)]
