@@ -1,0 +1,8 @@
+"""Progressive design through staged evolution of modular (IHU) controllers (SPEC §4).
+
+Public names: ``legged.ihu`` (modules, networks), ``legged.stages`` (Stage),
+``legged.ga`` (ask/tell GA), ``legged.evolve`` (runs with checkpoints),
+``legged.robots`` (robot registry). See docs/legged.md.
+"""
+
+__all__ = ["ga", "genome", "ihu", "robots", "stages"]
