@@ -18,6 +18,7 @@ import traceback
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+from itertools import islice
 from typing import Any
 
 EXECUTORS = ("serial", "process", "dask")
@@ -87,16 +88,25 @@ def map_tasks(
         yield from _map_dask(fn, indexed, n, scheduler)
 
 
+def _window(n: int) -> int:
+    """Tasks kept in flight: enough to keep ``n`` workers busy, few enough that
+    memory does not grow with the number of tasks (results are yielded, not kept)."""
+    return 2 * n + 2
+
+
 def _map_process(fn: Callable[[Any], Any], indexed: list, n: int) -> Iterator[Outcome]:
     import multiprocessing as mp
 
     # forkserver/spawn keep numba's threading layer and open files out of the children
     ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
+    todo = iter(indexed)
     with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
-        pending = {pool.submit(_call, fn, i, task) for i, task in indexed}
+        pending = {pool.submit(_call, fn, i, task) for i, task in islice(todo, _window(n))}
         try:
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for i, task in islice(todo, len(done)):
+                    pending.add(pool.submit(_call, fn, i, task))
                 for fut in done:
                     yield fut.result()
         finally:
@@ -118,10 +128,19 @@ def _map_dask(fn: Callable[[Any], Any], indexed: list, n: int,
         client = Client(cluster)
     else:
         client = Client(scheduler)
+    todo = iter(indexed)
     try:
-        futures = [client.submit(_call, fn, i, task, pure=False) for i, task in indexed]
-        for fut in as_completed(futures):
-            yield fut.result()
+        # a bounded window of futures: the cluster holds at most that many results
+        # a remote cluster may have more workers than this machine has cores
+        slots = max(n, sum(client.nthreads().values()))
+        window = as_completed([client.submit(_call, fn, i, task, pure=False)
+                               for i, task in islice(todo, _window(slots))])
+        for fut in window:
+            for i, task in islice(todo, 1):
+                window.add(client.submit(_call, fn, i, task, pure=False))
+            outcome = fut.result()
+            fut.release()
+            yield outcome
     finally:
         client.close()
         if cluster is not None:
