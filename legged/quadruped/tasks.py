@@ -61,6 +61,7 @@ class QuadrupedTask(NamedTuple):
 
 
 KINDS = ("oscillate", "phase", "walk")
+MIN_SAMPLES = 16     # shorter measuring windows score 0 (too short to see two cycles)
 
 
 def check_task(task: QuadrupedTask) -> None:
@@ -101,6 +102,8 @@ def _window(ep: Episode, task: QuadrupedTask) -> np.ndarray:
 def oscillation_scores(angles: np.ndarray, dt: float, ranges: np.ndarray,
                        task: QuadrupedTask, frequency: float | None = None) -> np.ndarray:
     """A * C * F per column of ``angles`` (n, k); at ``frequency`` if given, else per signal."""
+    if angles.shape[0] < MIN_SAMPLES:
+        return np.zeros(angles.shape[1])
     sig = np.asarray(angles, dtype=np.float64).T
     swing = np.percentile(sig, 95, axis=1) - np.percentile(sig, 5, axis=1)
     a = np.minimum(1.0, swing / (task.amplitude * ranges))
@@ -115,6 +118,8 @@ def oscillation_scores(angles: np.ndarray, dt: float, ranges: np.ndarray,
 def group_phase_scores(angles: np.ndarray, dt: float, spec: QuadrupedSpec,
                        task: QuadrupedTask, common: bool) -> np.ndarray:
     """Score of each joint-type group (3,); ``common``: one frequency for all 12 joints."""
+    if angles.shape[0] < MIN_SAMPLES:
+        return np.zeros(N_JOINT_TYPES)
     f_all = phase.dominant_frequency(angles.T, dt) if common else None
     out = np.zeros(N_JOINT_TYPES)
     wanted = np.asarray(task.gait)
