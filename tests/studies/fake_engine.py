@@ -48,8 +48,11 @@ def run(scenario, controller, seed=0, controller_params=None):
     if controller == "explode" or (controller == "slow_explode" and seed % 2):
         raise RuntimeError(f"controller {controller!r} failed at robot 0, step 3")
     pts = puck_layout_points(scenario)
-    xy0 = np.array(pts if pts is not None else [(0.5, 0.5)] * scenario.pucks.count, float)
+    xy0 = np.array(pts if pts is not None else [(0.5, 0.5)] * scenario.pucks.count,
+                   float).reshape(-1, 2)
     p = len(xy0)
+    if p == 0:
+        return _navigate(scenario, controller, seed)
     n = scenario.robots.count
     rate = RATES.get(controller, 1) * (1 + (seed % 3 == 0))
     owner = np.arange(p)
@@ -103,4 +106,29 @@ def run(scenario, controller, seed=0, controller_params=None):
         robot_theta=ang, puck_xy=pxy, puck_level=np.zeros((K, p), np.int64),
         puck_holder=np.full((K, p), -1, np.int64), puck_cluster=labels)
     res.events = {"pickups": k * rate, "drops": k * rate, "clipped": 0}
+    return res
+
+
+def _navigate(scenario, controller, seed):
+    """No pucks: the robot drives straight at the goal (faster for 'immune_amygdala')."""
+    n = scenario.robots.count
+    x0, y0, _ = (scenario.robots.start_poses or [[0.1, 0.1, 0.0]])[0]
+    g = scenario.goal
+    speed = 0.05 if controller == "immune_amygdala" else 0.03 + 0.001 * (seed % 5)
+    dt_rec, limit = scenario.time.record_every_s, scenario.time.limit_s
+    times = np.arange(0.0, limit + 1e-9, dt_rec)
+    d0 = math.hypot(g.x - x0, g.y - y0)
+    frac = np.minimum(1.0, speed * times / d0)
+    xy = np.stack([x0 + frac * (g.x - x0), y0 + frac * (g.y - y0)], 1)
+    K = times.size
+    res = Result()
+    res.seed, res.controller, res.n_steps = seed, controller, int(limit / scenario.time.dt)
+    res.censored, res.foraging_time_s, res.foraging_time_min = True, math.nan, math.nan
+    res.records = Records(
+        time_s=times, n_clusters=np.zeros(K, np.int64), largest=np.zeros(K, np.int64),
+        n_held=np.zeros(K, np.int64), robot_xy=np.repeat(xy[:, None, :], n, 1),
+        robot_theta=np.zeros((K, n)), puck_xy=np.zeros((K, 0, 2)),
+        puck_level=np.zeros((K, 0), np.int64), puck_holder=np.zeros((K, 0), np.int64),
+        puck_cluster=np.zeros((K, 0), np.int64))
+    res.events = {"pickups": 0, "drops": 0, "clipped": 0}
     return res
