@@ -4,8 +4,9 @@ Loop (one control step, ``spec.control_dt`` = 32 ms)::
 
     sense   angles(t) = joint angles                         body.read_angles
     decide  targets = driver.act(step, angles)               a Driver (network, pose, ...)
-    servo   repeat substeps(spec) times:                     body.drive_servos
-                rate_j = clip(gain (target_j - angle_j)), space.step(physics_dt)
+    servo   every servo_dt (4 ms):                           body.drive_servos
+                rate_j = clip(gain (target_j - angle_j), +-max_speed)
+                then space.step(physics_dt) servo_dt / physics_dt times (2 ms steps)
     check   fall = |torso pitch| > fall_tilt or
                    torso height < fall_height_fraction * standing height (ground mode)
     record  angles, targets, torso pose, foot heights
@@ -30,6 +31,7 @@ from legged.quadruped.spec import (
     Mode,
     QuadrupedSpec,
     joint_limits,
+    servo_substeps,
     substeps,
 )
 
@@ -84,11 +86,17 @@ def n_control_steps(spec: QuadrupedSpec, duration: float) -> int:
 
 
 def simulate(spec: QuadrupedSpec, driver: Driver, duration: float, mode: Mode = "ground",
-             stop_on_fall: bool = True) -> Episode:
-    """One episode of ``duration`` s in a freshly built world (never reused)."""
+             stop_on_fall: bool = True, torso_spin: float = 0.0) -> Episode:
+    """One episode of ``duration`` s in a freshly built world (never reused).
+
+    torso_spin: initial pitch rate of the torso in rad/s (a push, for tests).
+    """
     robot = body.build(spec, mode)
+    if torso_spin and mode == "ground":
+        robot.torso.angular_velocity = float(torso_spin)
     n = n_control_steps(spec, duration)
-    n_sub = substeps(spec)
+    n_servo = servo_substeps(spec)
+    n_sub = substeps(spec) // n_servo
     dt_phys = spec.physics_dt
     gain, vmax = spec.servo_gain, spec.servo_max_speed
     lo = [joint_limits(spec, j)[0] for j in range(N_JOINTS)]
@@ -112,7 +120,8 @@ def simulate(spec: QuadrupedSpec, driver: Driver, duration: float, mode: Mode = 
         for _ in range(n_sub):
             body.read_angles(robot, ang)
             body.drive_servos(robot, tgt, ang, gain, vmax)
-            space.step(dt_phys)
+            for _ in range(n_servo):
+                space.step(dt_phys)
         body.read_angles(robot, ang)
         sensed = np.array(ang)
         angles_rec[step] = sensed
@@ -139,3 +148,28 @@ class ConstantPose:
 
     def act(self, step: int, angles: np.ndarray) -> np.ndarray:
         return self.targets
+
+
+class SineGait:
+    """A scripted driver: every joint follows stance + a sin(2 pi (f t - lag_leg)).
+
+    amplitude: fraction of each joint's half-range on the side it moves to;
+    lags: per leg, in cycles. Used by tests and benchmarks as a known signal.
+    """
+
+    def __init__(self, spec: QuadrupedSpec, frequency: float, amplitude: float,
+                 lags: tuple[float, float, float, float],
+                 type_offsets: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        from legged.quadruped.spec import N_JOINT_TYPES, stance_angle
+        self.dt = spec.control_dt
+        self.f = float(frequency)
+        self.stance = np.array([stance_angle(spec, j) for j in range(N_JOINTS)])
+        half = np.array([0.5 * (joint_limits(spec, j)[1] - joint_limits(spec, j)[0])
+                         for j in range(N_JOINTS)])
+        self.amp = amplitude * half
+        self.lag = np.array([lags[j // N_JOINT_TYPES] + type_offsets[j % N_JOINT_TYPES]
+                             for j in range(N_JOINTS)])
+
+    def act(self, step: int, angles: np.ndarray) -> np.ndarray:
+        t = step * self.dt
+        return self.stance + self.amp * np.sin(2.0 * np.pi * (self.f * t - self.lag))

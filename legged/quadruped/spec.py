@@ -81,7 +81,8 @@ class QuadrupedSpec(_Frozen):
     gravity: float = Field(9.81, ge=0.0, le=100.0)          # m/s^2
     ground_friction: float = Field(0.8, ge=0.0, le=5.0)     # friction coefficient of the floor
     foot_friction: float = Field(1.0, ge=0.0, le=5.0)       # pymunk multiplies the two
-    physics_dt: float = Field(0.004, gt=0.0, le=0.032)      # s, fixed physics step
+    physics_dt: float = Field(0.002, gt=0.0, le=0.032)      # s, fixed physics step
+    servo_dt: float = Field(0.004, gt=0.0, le=0.032)        # s, servo P-loop update period
     control_dt: float = Field(0.032, gt=0.0, le=1.0)        # s, control step [SPEC §4 default]
     solver_iterations: int = Field(10, ge=1, le=100)        # pymunk Space.iterations
     air_height: float = Field(0.40, gt=0.0, le=10.0)        # m, torso centre when held
@@ -108,10 +109,11 @@ class QuadrupedSpec(_Frozen):
         if self.hip_spacing > self.torso_length:
             raise ValueError(f"hip_spacing must be <= torso_length ({self.torso_length}), "
                              f"got {self.hip_spacing}")
-        n_sub = self.control_dt / self.physics_dt
-        if abs(n_sub - round(n_sub)) > 1e-9:
-            raise ValueError(f"control_dt ({self.control_dt}) must be a whole multiple of "
-                             f"physics_dt ({self.physics_dt})")
+        for big, small in (("control_dt", "servo_dt"), ("servo_dt", "physics_dt")):
+            n_sub = getattr(self, big) / getattr(self, small)
+            if abs(n_sub - round(n_sub)) > 1e-9 or round(n_sub) < 1:
+                raise ValueError(f"{big} ({getattr(self, big)}) must be a whole multiple of "
+                                 f"{small} ({getattr(self, small)})")
         return self
 
 
@@ -121,6 +123,11 @@ Mode = Literal["ground", "air"]
 def substeps(spec: QuadrupedSpec) -> int:
     """Physics steps per control step."""
     return int(round(spec.control_dt / spec.physics_dt))
+
+
+def servo_substeps(spec: QuadrupedSpec) -> int:
+    """Physics steps per servo update."""
+    return int(round(spec.servo_dt / spec.physics_dt))
 
 
 def leg_sign(leg: int) -> float:
