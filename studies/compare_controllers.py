@@ -48,9 +48,8 @@ FAST = ("immune_amygdala", "immune_amygdala_advisor")   # SPEC §2 methods 4 and
 SLOW = ("random_walk", "concentration", "immune")        # methods 1-3
 TUNING_SEED = 1           # root seed the controllers were tuned on (never reported)
 REPORT_SEED = 2008        # root seed of the reported runs
-QUICK_RUNS = 4            # runs per method of the quick start
+QUICK_RUNS = 10           # runs per method of the quick start (about a minute here)
 PROTOCOL_RUNS = 30        # runs per method in the chapter's protocol [seed]
-QUICK_LIMIT_S = 2 * 3600.0  # quick start: 2 simulated hours per run (the protocol: 8 h)
 TRACED_RUNS = 1           # runs per method whose full records are kept (for snapshots)
 
 #: The smoke task: 9 pucks in a 0.6 m arena, 5 simulated minutes.
@@ -66,20 +65,20 @@ class Config(BaseModel):
     controllers: tuple[str, ...] = Field(METHODS, min_length=1)
     runs: int = Field(QUICK_RUNS, ge=1, le=100_000)
     root_seed: int = Field(REPORT_SEED, ge=0)
-    protocol: bool = False          # full 8 h limit (True when --runs is given)
     smoke: bool = False
     scenario: dict[str, Any]
     controller_params: dict[str, dict[str, float]] = {}
 
 
-def scenario(smoke: bool = False, protocol: bool = True) -> Scenario:
-    """The canonical task (SPEC §1); shorter limit for the quick start; tiny for smoke."""
+def scenario(smoke: bool = False) -> Scenario:
+    """The canonical task (SPEC §1), or the tiny smoke task."""
     scen = Scenario()
-    if smoke:
-        return apply_overrides(scen, list(SMOKE_OVERRIDES))
-    if not protocol:
-        return apply_overrides(scen, [f"time.limit_s={QUICK_LIMIT_S}"])
-    return scen
+    return apply_overrides(scen, list(SMOKE_OVERRIDES)) if smoke else scen
+
+
+def group_scenario(config: dict, group: str) -> Scenario:
+    """The scenario every group of this study ran (from the manifest's config)."""
+    return build_scenario(config["scenario"])
 
 
 def build_tasks(cfg: Config, run_fn: str = "swarm:run") -> list[RunTask]:
@@ -95,12 +94,10 @@ def main(out: str | Path, *, runs: int | None = None, seed: int | None = None,
          smoke: bool = False, opts: _common.ExecOptions | None = None,
          controllers: tuple[str, ...] | None = None, run_fn: str = "swarm:run") -> Path:
     """Run the study into ``out``, then write summary.md and the plots."""
-    protocol = runs is not None and not smoke
     cfg = Config(controllers=controllers or METHODS,
                  runs=runs or (2 if smoke else QUICK_RUNS),
-                 root_seed=REPORT_SEED if seed is None else seed,
-                 protocol=protocol, smoke=smoke,
-                 scenario=_common.scenario_dict(scenario(smoke, protocol)))
+                 root_seed=REPORT_SEED if seed is None else seed, smoke=smoke,
+                 scenario=_common.scenario_dict(scenario(smoke)))
     opts = opts or _common.ExecOptions()
     _common.execute(STUDY, out, build_tasks(cfg, run_fn), cfg.model_dump(mode="json"), opts)
     summarize(out)

@@ -40,8 +40,8 @@ CONTROLLER = "random_walk"       # Beckers' robots: obstacle avoidance + random 
 SIZES = (1, 2, 3, 4, 5, 6)       # robots
 CLAIM_SIZES = (1, 2, 3, 4, 5)    # the sizes the SPEC §7 claim speaks about
 REPORT_SEED = 1994
-QUICK_RUNS = 3
-QUICK_LIMIT_S = 2 * 3600.0       # quick start: 2 simulated hours (protocol: 8 h)
+QUICK_RUNS = 8                   # runs per size of the quick start (a few minutes here)
+PROTOCOL_RUNS = 30
 CONFIDENCE = 0.95
 SMOKE_OVERRIDES = ("arena.width=0.6", "arena.height=0.6", "pucks.grid_rows=3",
                    "pucks.grid_cols=3", "time.limit_s=300.0", "time.record_every_s=30.0")
@@ -56,23 +56,24 @@ class Config(BaseModel):
     sizes: tuple[int, ...] = Field(SIZES, min_length=1)
     runs: int = Field(QUICK_RUNS, ge=1, le=100_000)
     root_seed: int = Field(REPORT_SEED, ge=0)
-    protocol: bool = False
     smoke: bool = False
     scenario: dict[str, Any]
 
 
-def scenario(smoke: bool = False, protocol: bool = True) -> Scenario:
-    """The canonical task with the Beckers gripper (threshold 3 [lit])."""
+def scenario(smoke: bool = False) -> Scenario:
+    """The canonical task with the Beckers gripper (threshold 3 [lit]), or the smoke task."""
     scen = apply_overrides(Scenario(), ["gripper.mode=beckers"])
-    if smoke:
-        return apply_overrides(scen, list(SMOKE_OVERRIDES))
-    if not protocol:
-        return apply_overrides(scen, [f"time.limit_s={QUICK_LIMIT_S}"])
-    return scen
+    return apply_overrides(scen, list(SMOKE_OVERRIDES)) if smoke else scen
 
 
 def group_name(n_robots: int) -> str:
     return f"robots_{n_robots}"
+
+
+def group_scenario(config: dict, group: str) -> Scenario:
+    """The scenario of one group size (from the manifest's config)."""
+    n = int(group.removeprefix("robots_"))
+    return apply_overrides(build_scenario(config["scenario"]), [f"robots.count={n}"])
 
 
 def build_tasks(cfg: Config, run_fn: str = "swarm:run") -> list[RunTask]:
@@ -90,11 +91,10 @@ def main(out: str | Path, *, runs: int | None = None, seed: int | None = None,
          smoke: bool = False, opts: _common.ExecOptions | None = None,
          sizes: tuple[int, ...] | None = None, run_fn: str = "swarm:run") -> Path:
     """Run the study into ``out``, then write summary.md and the plots."""
-    protocol = runs is not None and not smoke
     cfg = Config(sizes=sizes or ((1, 2, 3) if smoke else SIZES),
                  runs=runs or (2 if smoke else QUICK_RUNS),
-                 root_seed=REPORT_SEED if seed is None else seed, protocol=protocol,
-                 smoke=smoke, scenario=_common.scenario_dict(scenario(smoke, protocol)))
+                 root_seed=REPORT_SEED if seed is None else seed,
+                 smoke=smoke, scenario=_common.scenario_dict(scenario(smoke)))
     _common.execute(STUDY, out, build_tasks(cfg, run_fn), cfg.model_dump(mode="json"),
                     opts or _common.ExecOptions())
     summarize(out)

@@ -8,10 +8,9 @@ and minimum clearance (closest approach of the robot's body to a wall or an
 obstacle).
 
 Method. 30 runs [seed] per environment and navigator, seeds from one root
-seed, every (environment, navigator) pair with its own seed stream. The robot
-pose is recorded every ``RECORD_EVERY_S`` so that path length and clearance
-can be measured from the records (a coarser interval would cut corners and
-miss close approaches). A run that does not reach the goal is censored at the
+seed, every (environment, navigator) pair with its own seed stream. The engine
+measures path length and clearance every step; the pose is recorded every
+``RECORD_EVERY_S`` for the trajectory plots. A run that does not reach the goal is censored at the
 limit: its time ranks above every successful run (Mann–Whitney U), and path
 length and clearance are summarised over successful runs only. Success rates
 are compared with Fisher's exact test. There is no SPEC §7 claim for
@@ -40,9 +39,9 @@ STUDY = "navigation"
 ENVIRONMENTS = ("nav_scattered", "nav_wall_gap", "nav_u_trap")  # swarm/scenarios/<name>.toml
 NAVIGATORS = ("immune", "immune_amygdala")
 PROTOCOL_RUNS = 30          # per environment and navigator [seed]
-QUICK_RUNS = 5
+QUICK_RUNS = 10
 REPORT_SEED = 2009
-RECORD_EVERY_S = 0.5        # s, pose record interval for path length and clearance [default]
+RECORD_EVERY_S = 1.0        # s, pose record interval of the trajectory plots [default]
 
 #: The smoke world: one robot, one obstacle, a goal 0.5 m away, 20 simulated seconds.
 SMOKE_SCENARIO = {
@@ -80,6 +79,11 @@ def environment(name: str) -> Scenario:
 
 def group_name(env: str, nav: str) -> str:
     return f"{env}-{nav}"
+
+
+def group_scenario(config: dict, group: str) -> Scenario:
+    """The environment of ``<environment>-<navigator>`` (from the manifest's config)."""
+    return build_scenario(config["environments"][group.rsplit("-", 1)[0]])
 
 
 def build_tasks(cfg: Config, run_fn: str = "swarm:run") -> list[RunTask]:
@@ -136,9 +140,12 @@ def clearance(xy: np.ndarray, scen: Scenario) -> np.ndarray:
 
 
 def navigation_metrics(result: Any, scen: Scenario) -> dict:
-    """Reached, time to goal, path length and minimum clearance of robot 0 (from records).
+    """Reached, time to goal, path length and minimum clearance of robot 0.
 
-    Up to the first record within the goal radius (the whole run if never reached).
+    The engine measures these every step (``goal_reached``, ``goal_time_s``,
+    ``path_length``, ``min_clearance``); where a run function does not, they
+    are measured from the records, up to the first record within the goal
+    radius (the whole run if never reached), which is coarser.
     """
     rec = result.records
     xy = np.asarray(rec.robot_xy, dtype=float)[:, 0, :]
@@ -148,13 +155,20 @@ def navigation_metrics(result: Any, scen: Scenario) -> dict:
     hit = np.flatnonzero(dist <= g.radius)
     end = int(hit[0]) if hit.size else len(t) - 1
     seg = np.hypot(np.diff(xy[:end + 1, 0]), np.diff(xy[:end + 1, 1]))
-    return {
+    out = {
         "reached": bool(hit.size),
         "time_to_goal_s": float(t[end]) if hit.size else math.nan,
         "path_length_m": float(seg.sum()),
         "min_clearance_m": float(clearance(xy[:end + 1], scen).min()),
-        "final_goal_distance_m": float(dist[end]),
+        "final_goal_distance_m": float(dist[-1]),
+        "per_step": False,
     }
+    if hasattr(result, "goal_reached") and hasattr(result, "path_length"):
+        out.update(reached=bool(result.goal_reached),
+                   time_to_goal_s=float(result.goal_time_s) if result.goal_reached else math.nan,
+                   path_length_m=float(np.asarray(result.path_length)[0]),
+                   min_clearance_m=float(np.asarray(result.min_clearance)[0]), per_step=True)
+    return out
 
 
 # ---- summary and plots -------------------------------------------------------------------
@@ -220,8 +234,8 @@ def summarize(out: str | Path) -> str:
             lines.append(f"- {e}: {a} {ka}/{na}, {b} {kb}/{nb}; p={_common.fmt_p(p)}, "
                          f"p_Holm={_common.fmt_p(float(pa))} → {word}")
     lines += ["", "Unreached runs are censored at the time limit (ranked last); path length "
-              "and clearance are over successful runs, measured from the recorded poses up to "
-              "the first record inside the goal radius.", "",
+              "and clearance are over successful runs (per-step engine measurements when "
+              "the results.csv column per_step is true).", "",
               "Figures: trajectories.png, success_rate.png", ""]
     text = "\n".join(lines)
     (out / "summary.md").write_text(text, encoding="utf-8")

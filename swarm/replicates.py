@@ -334,9 +334,10 @@ def _progress_bar(total: int, initial: int, enabled: bool):  # noqa: ANN202 - tq
 # ---- assembling the tables ------------------------------------------------------
 
 def format_value(v: Any) -> str:
-    """A CSV cell: floats by ``repr`` (nan for missing), bools as true/false."""
+    """A CSV cell: floats by ``repr`` (``nan`` for a NaN value), bools as true/false,
+    an empty cell for a value that does not exist (the columns of a failed run)."""
     if v is None:
-        return "nan"
+        return ""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
@@ -414,7 +415,8 @@ def _result_row(p: dict) -> dict:
     if p["status"] == "ok":
         r = p["result"]
         t = r["foraging_time_s"]
-        row.update(foraging_time_s=t, foraging_time_min=None if t is None else t / 60.0,
+        t = math.nan if t is None else t    # censored: NaN, a value, not a missing cell
+        row.update(foraging_time_s=t, foraging_time_min=t / 60.0,
                    censored=r["censored"], n_steps=r["n_steps"], n_records=r["n_records"])
         row.update(p["metrics"])
         row["error"] = ""

@@ -14,7 +14,9 @@ mapping column names to numpy arrays. Tables:
 - ``manifest``    the study's manifest.json as a dict
 
 Cells are typed column by column: ``true``/``false`` become booleans, then
-integers, then floats (``nan`` for missing), otherwise strings.
+integers, then floats, otherwise strings. An empty cell is a missing value (the
+result columns of a failed run); a boolean or integer column with missing
+cells is read as floats with nan.
 """
 
 from __future__ import annotations
@@ -42,14 +44,25 @@ class Study:
 
 
 def _column(cells: list[str]) -> np.ndarray:
-    if cells and all(c in ("true", "false") for c in cells):
-        return np.array([c == "true" for c in cells], dtype=bool)
+    """Type one column; an empty cell is a missing value (a failed run's columns).
+
+    Booleans and integers with missing cells become floats with nan.
+    """
+    present = [c for c in cells if c != ""]
+    missing = len(present) < len(cells)
+    if present and all(c in ("true", "false") for c in present):
+        if not missing:
+            return np.array([c == "true" for c in cells], dtype=bool)
+        return np.array([np.nan if c == "" else float(c == "true") for c in cells])
     try:
-        return np.array([int(c) for c in cells], dtype=np.int64)
+        ints = [None if c == "" else int(c) for c in cells]
+        if not missing:
+            return np.array(ints, dtype=np.int64)
+        return np.array([np.nan if v is None else float(v) for v in ints])
     except ValueError:
         pass
     try:
-        return np.array([float(c) for c in cells], dtype=np.float64)
+        return np.array([np.nan if c == "" else float(c) for c in cells], dtype=np.float64)
     except ValueError:
         return np.array(cells, dtype=object)
 
