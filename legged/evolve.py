@@ -166,8 +166,35 @@ def _champion_json(robot: str, protocol: str, seed: int, stages: Sequence[Stage]
         "robot": robot, "protocol": protocol, "seed": int(seed),
         "stage": stages[k].name, "stage_index": int(k), "n_stages": len(stages),
         "active_modules": [m for m, a in zip(module_names, active, strict=True) if a],
+        "task": task_to_json(stages[k].task),
         "fitness": float(fitness), "genome": [float(g) for g in genome],
     }, indent=1) + "\n"
+
+
+def task_to_json(task: Any) -> Any:
+    """A stage task as JSON data: NamedTuples become dicts (recursively), tuples lists."""
+    if hasattr(task, "_asdict"):
+        return {k: task_to_json(v) for k, v in task._asdict().items()}
+    if isinstance(task, (list, tuple)):
+        return [task_to_json(v) for v in task]
+    if isinstance(task, (np.integer, np.floating)):
+        return task.item()
+    if task is None or isinstance(task, (bool, int, float, str)):
+        return task
+    return repr(task)
+
+
+def task_from_json(default: Any, data: Any) -> Any:
+    """Overlay stored ``data`` on a robot's ``default`` task of the same shape."""
+    if hasattr(default, "_asdict") and isinstance(data, dict):
+        return default._replace(**{k: task_from_json(getattr(default, k), v)
+                                   for k, v in data.items() if k in default._fields})
+    if isinstance(default, tuple) and isinstance(data, list):
+        return tuple(data)
+    if isinstance(default, (bool, int, float, str)) and isinstance(data, (bool, int, float,
+                                                                          str)):
+        return type(default)(data)
+    return default
 
 
 # ---- the run ----------------------------------------------------------------
