@@ -271,9 +271,13 @@ def describe_rows(results: dict, groups: Sequence[str], limit_min: float,
                f"{fmt_min(d.sd_completed)} | {fmt_min(d.median)} | {fmt_min(d.iqr)} "
                f"({fmt_min(d.q1)}–{fmt_min(d.q3)}) |")
         if baseline:
-            s = stats.speedup(desc[baseline][0].median, d.median) if baseline in desc \
-                else math.nan
-            row += f" {'n/a' if math.isnan(s) else f'{s:.2f}×'} |"
+            base = desc[baseline][0].median if baseline in desc else math.nan
+            s = stats.speedup(base, d.median)
+            if math.isinf(base) and math.isfinite(d.median) and d.median > 0:
+                cell = f"> {limit_min / d.median:.2f}×"  # the baseline median is > the limit
+            else:
+                cell = "n/a" if math.isnan(s) else f"{s:.2f}×"
+            row += f" {cell} |"
         rows.append(row)
     return head + rows, desc
 

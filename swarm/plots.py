@@ -55,8 +55,11 @@ def runs_on_grid(ts: dict[str, np.ndarray], group: str, column: str
     ``ts`` is the timeseries table. Record k of every run is at the same time
     (a common record interval); the time axis is the longest run's.
     """
-    sel = ts["group"] == group
-    idx, rec, t, v = ts["index"][sel], ts["record"][sel], ts["time_s"][sel], ts[column][sel]
+    sel = np.asarray(ts["group"]) == group
+    idx = np.asarray(ts["index"])[sel].astype(np.int64)
+    rec = np.asarray(ts["record"])[sel].astype(np.int64)
+    t = np.asarray(ts["time_s"], dtype=float)[sel]
+    v = np.asarray(ts[column], dtype=float)[sel]
     if idx.size == 0:
         return np.zeros(0), np.zeros((0, 0))
     runs = np.unique(idx)

@@ -132,3 +132,11 @@ def _navigate(scenario, controller, seed):
         puck_cluster=np.zeros((K, 0), np.int64))
     res.events = {"pickups": 0, "drops": 0, "clipped": 0}
     return res
+
+
+def slow_run(scenario, controller, seed=0, controller_params=None):
+    """``run`` after a pause, so a test can kill a study between runs."""
+    import time
+
+    time.sleep(0.3)
+    return run(scenario, controller, seed, controller_params)
