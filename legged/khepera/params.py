@@ -33,7 +33,7 @@ class KheperaParams(NamedTuple):
     r_object: float = 0.0115        # m, object radius [default]
     ir_range: float = 0.05          # m, IR reading reaches 0 at this distance [seed ~5 cm]
     ir_noise: float = 0.05          # s.d. of additive Gaussian IR noise, reading units [default]
-    grip_tol: float = 0.6           # object centre within grip_tol * r_object of the
+    grip_tol: float = 1.0           # object centre within grip_tol * r_object of the
     #                                 gripper point breaks the barrier [default]
     release_margin: float = 0.01    # m: arm up, gripper point within r_object + this of a
     #                                 wall -> a released object is put outside [default]

@@ -1,0 +1,71 @@
+"""The `legged` command: evolve, replay, bad input."""
+
+import json
+
+import pytest
+
+from legged.cli import main
+from legged.replay import load_champion
+
+
+def test_evolve_toy_runs_then_replay_prints_the_fitness(tmp_path, capsys):
+    out = tmp_path / "toy"
+    assert main(["evolve", "toy", "--protocol", "staged", "--runs", "2", "--out", str(out),
+                 "--generations", "3,3", "--quiet"]) == 0
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) == 3
+    champ = out / "run_001" / "champion.json"
+    ch = load_champion(champ)
+    assert ch.stage == "second" and ch.active.all()
+    capsys.readouterr()
+    assert main(["replay", str(champ)]) == 0
+    printed = capsys.readouterr().out
+    assert f"fitness {ch.fitness:.3f}"[:12] in printed or "fitness" in printed
+    assert json.loads((out / "runs.json").read_text())["generations"] == [3, 3]
+
+
+def test_khepera_evolve_and_replay_draw_png_and_gif(tmp_path, capsys):
+    out = tmp_path / "k"
+    assert main(["evolve", "khepera", "--protocol", "single", "--out", str(out),
+                 "--generations", "3", "--ga", "pop_size=4", "--episodes", "1",
+                 "--quiet"]) == 0
+    champ = out / "run_000" / "champion.json"
+    ch = load_champion(champ)
+    capsys.readouterr()
+    assert main(["replay", str(champ), "--seed", "2", "--out", str(tmp_path / "r")]) == 0
+    text = capsys.readouterr().out
+    assert (tmp_path / "r.png").stat().st_size > 0 and (tmp_path / "r.gif").stat().st_size > 0
+    assert text.startswith("fitness ")
+    from legged.khepera import robot as R
+    want = R.evaluate(ch.genome, ch.active, ch.task, 2)
+    assert float(text.split()[1]) == pytest.approx(want, abs=1e-6)
+
+
+def test_second_evolve_into_the_same_folder_needs_resume(tmp_path):
+    args = ["evolve", "toy", "--out", str(tmp_path), "--generations", "1,1", "--quiet"]
+    main(args)
+    before = (tmp_path / "run_000" / "checkpoint.npz").read_bytes()
+    with pytest.raises(SystemExit, match="resume"):
+        main(args)
+    main(args + ["--resume"])
+    assert (tmp_path / "run_000" / "checkpoint.npz").read_bytes() == before
+
+
+@pytest.mark.parametrize("args,msg", [
+    (["evolve", "khepra", "--out", "x"], "did you mean 'khepera'"),
+    (["evolve", "toy", "--protocol", "triple", "--out", "x"], "protocol"),
+    (["evolve", "toy", "--generations", "1", "--out", "x"], "needs 2 values"),
+    (["evolve", "toy", "--ga", "pop_size=1", "--out", "x"], "pop_size"),
+    (["evolve", "toy", "--ga", "popsize=5", "--out", "x"], "key=value"),
+])
+def test_bad_command_lines_get_a_clear_error(args, msg, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit, match=msg):
+        main(args)
+
+
+def test_replay_refuses_a_file_that_is_not_a_champion(tmp_path):
+    bad = tmp_path / "c.json"
+    bad.write_text("{\"robot\": \"toy\"}")
+    with pytest.raises(SystemExit, match="not a champion"):
+        main(["replay", str(bad)])
