@@ -59,9 +59,9 @@ def test_a_saved_champion_reloads_and_replays_its_recorded_fitness(tmp_path, cap
 def test_the_study_smoke_mode_runs_in_well_under_a_minute(tmp_path):
     from studies import quadruped_stages
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()         # CPU time: the shared machine's load does not count
     s = quadruped_stages.main(tmp_path, smoke=True)
-    assert time.perf_counter() - t0 < 40
+    assert time.process_time() - t0 < 30
     assert s["replay_identical"]
     for f in ("results.csv", "timeseries.csv", "transfer.csv", "summary.md",
               "manifest.json", "fitness_curves.png", "best_walker.png", "best_walker.gif"):
