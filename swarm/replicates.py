@@ -418,7 +418,8 @@ def _result_row(p: dict) -> dict:
         t = math.nan if t is None else t    # censored: NaN, a value, not a missing cell
         row.update(foraging_time_s=t, foraging_time_min=t / 60.0,
                    censored=r["censored"], n_steps=r["n_steps"], n_records=r["n_records"])
-        row.update(p["metrics"])
+        # a metric stored as null is a NaN value of a finished run, not a missing cell
+        row.update({k: math.nan if v is None else v for k, v in p["metrics"].items()})
         row["error"] = ""
     else:
         row["error"] = _last_line(p["error"])
