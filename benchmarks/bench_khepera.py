@@ -40,7 +40,8 @@ def machine() -> dict:
                 break
     except OSError:
         pass
-    return {"cpu": cpu, "cores": len(os.sched_getaffinity(0)), "python": sys.version.split()[0],
+    return {"cpu": cpu, "cores": len(os.sched_getaffinity(0)), "load_avg_1min": os.getloadavg()[0],
+            "python": sys.version.split()[0],
             "numpy": np.__version__, "numba": numba.__version__,
             "platform": platform.platform()}
 

@@ -48,8 +48,8 @@ def trajectory_png(traj: np.ndarray, obj: np.ndarray, p: KheperaParams, path: Pa
 
 
 def trajectory_gif(traj: np.ndarray, obj: np.ndarray, p: KheperaParams, path: Path,
-                   title: str, every: int = 3) -> Path:
-    """Animation of the episode (every ``every``-th step), via matplotlib + pillow."""
+                   title: str, max_frames: int = 60) -> Path:
+    """Animation of the episode (at most ``max_frames`` frames), via matplotlib + pillow."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -65,6 +65,7 @@ def trajectory_gif(traj: np.ndarray, obj: np.ndarray, p: KheperaParams, path: Pa
     objs = [Circle(obj[0, i, :2], p.r_object, color="0.5") for i in range(obj.shape[1])]
     for c in objs:
         ax.add_patch(c)
+    every = max(1, -(-len(traj) // max_frames))
     frames = list(range(0, len(traj), every))
 
     def update(t):

@@ -78,7 +78,7 @@ def test_barrier_sees_an_object_in_the_gripper_only_with_the_arm_down():
     st = np.array([W.ON_FLOOR])
     assert W.barrier_object(0.3, 0.175, 0.7, 0, -1, obj, st, P) == 0
     assert W.barrier_object(0.3, 0.175, 0.7, 1, -1, obj, st, P) == -1
-    far = _front_object(0.7, shift=P.r_object)          # one radius too far
+    far = _front_object(0.7, shift=1.5 * P.r_object)    # beyond the 1.0 r tolerance
     assert W.barrier_object(0.3, 0.175, 0.7, 0, -1, far, st, P) == -1
 
 
