@@ -63,3 +63,11 @@ def test_log_has_one_row_per_generation_with_growing_evaluations(tmp_path):
     assert len(lines) == 1 + 6
     assert [int(r.split(",")[2]) for r in lines[1:]] == [100 * i for i in range(1, 7)]
     assert res.fitness == pytest.approx(res.log[:, 3].max())
+
+
+def test_resuming_a_finished_run_changes_nothing_and_returns_its_champion(tmp_path):
+    a = evolve("toy", "staged", 6, tmp_path, stages=toy.stages("staged", 2))
+    before = {f: (tmp_path / f).read_bytes() for f in FILES}
+    b = evolve("toy", "staged", 6, tmp_path, stages=toy.stages("staged", 2), resume=True)
+    assert b.finished and np.array_equal(a.champion, b.champion) and a.fitness == b.fitness
+    assert {f: (tmp_path / f).read_bytes() for f in FILES} == before
