@@ -10,22 +10,28 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def wrap_angle(a):
     """Angle wrapped to (-pi, pi]."""
-    a = math.fmod(a + math.pi, 2.0 * math.pi)
-    if a <= 0.0:
-        a += 2.0 * math.pi
-    return a - math.pi
+    if -math.pi < a <= math.pi:
+        return a
+    b = a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+    return math.pi if b <= -math.pi else b
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def arc_displacement(theta, v, omega, dt):
     """(dx, dy) of a unicycle moving at (v, omega) for dt from heading theta.
 
     Exact: for omega != 0 the path is a circle of radius v / omega; a series
     is used near omega = 0, where the closed form loses precision.
     """
+    return arc_displacement_cs(math.cos(theta), math.sin(theta), v, omega, dt)
+
+
+@njit(cache=True, _nrt=False)
+def arc_displacement_cs(ct, st, v, omega, dt):
+    """``arc_displacement`` for a heading given by its cosine and sine."""
     phi = omega * dt
     if abs(phi) < 1e-6:
         # sin(phi)/phi and (1 - cos phi)/phi to O(phi^4)
@@ -34,12 +40,10 @@ def arc_displacement(theta, v, omega, dt):
     else:
         s = math.sin(phi) / omega
         c = (1.0 - math.cos(phi)) / omega
-    ct = math.cos(theta)
-    st = math.sin(theta)
     return v * (ct * s - st * c), v * (st * s + ct * c)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def integrate_arc(xy, theta, v, omega, dt, out_xy, out_theta):
     """Advance unicycles exactly along their arcs for one step.
 
@@ -53,33 +57,42 @@ def integrate_arc(xy, theta, v, omega, dt, out_xy, out_theta):
         out_theta[i] = wrap_angle(theta[i] + omega[i] * dt)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def clip(x, lo, hi):
     return lo if x < lo else (hi if x > hi else x)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def kanayama(x, y, theta, x_r, y_r, theta_r, v_r, omega_r, k_x, k_y, k_theta):
     """Kanayama et al. (1990) tracking law: (v, omega) toward a reference posture.
 
     Errors are taken in the robot frame:
-    x_e, y_e = R(-theta) (p_r - p), theta_e = wrap(theta_r - theta);
+    x_e, y_e = R(-theta) (p_r - p), theta_e = theta_r - theta;
     v = v_r cos(theta_e) + k_x x_e, omega = omega_r + v_r (k_y y_e + k_theta sin(theta_e)).
     Units: k_x 1/s, k_y 1/m^2, k_theta 1/m.
     """
-    ct = math.cos(theta)
-    st = math.sin(theta)
+    return kanayama_cs(x, y, math.cos(theta), math.sin(theta), x_r, y_r, math.cos(theta_r),
+                       math.sin(theta_r), v_r, omega_r, k_x, k_y, k_theta)
+
+
+@njit(cache=True, _nrt=False)
+def kanayama_cs(x, y, ct, st, x_r, y_r, cr, sr, v_r, omega_r, k_x, k_y, k_theta):
+    """``kanayama`` with both headings given by cosine and sine (no trigonometry).
+
+    cos(theta_e) and sin(theta_e) follow from the angle-difference identities.
+    """
     dx = x_r - x
     dy = y_r - y
     x_e = ct * dx + st * dy
     y_e = -st * dx + ct * dy
-    th_e = wrap_angle(theta_r - theta)
-    v = v_r * math.cos(th_e) + k_x * x_e
-    omega = omega_r + v_r * (k_y * y_e + k_theta * math.sin(th_e))
+    cos_e = cr * ct + sr * st
+    sin_e = sr * ct - cr * st
+    v = v_r * cos_e + k_x * x_e
+    omega = omega_r + v_r * (k_y * y_e + k_theta * sin_e)
     return v, omega
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def differential_drive(v_left, v_right, wheel_base):
     """(v, omega) of a differential-drive robot from its wheel speeds (m/s)."""
     return 0.5 * (v_left + v_right), (v_right - v_left) / wheel_base

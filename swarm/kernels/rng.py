@@ -35,7 +35,7 @@ _S11 = np.uint64(11)
 _INV_2_53 = 1.0 / 9007199254740992.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _mix(z):
     """SplitMix64 finaliser: a bijective avalanche of a 64-bit word."""
     z = (z ^ (z >> _S30)) * _M1
@@ -43,7 +43,7 @@ def _mix(z):
     return z ^ (z >> _S31)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def hash64(seed, stream, robot, step, draw):
     """64-bit hash of the five identifiers (each an integer >= 0 or -1)."""
     z = _mix(np.uint64(seed) + _GOLDEN)
@@ -54,19 +54,19 @@ def hash64(seed, stream, robot, step, draw):
     return z
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def uniform(seed, stream, robot, step, draw):
     """A float64 in [0, 1) from the top 53 bits of ``hash64``."""
     return np.float64(hash64(seed, stream, robot, step, draw) >> _S11) * _INV_2_53
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def uniform_range(seed, stream, robot, step, draw, lo, hi):
     """A float64 in [lo, hi)."""
     return lo + (hi - lo) * uniform(seed, stream, robot, step, draw)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def normal(seed, stream, robot, step, draw):
     """A standard normal draw (Box-Muller over draws ``2*draw`` and ``2*draw+1``)."""
     u1 = uniform(seed, stream, robot, step, 2 * draw)

@@ -1,0 +1,172 @@
+"""Uniform cell lists behind every neighbour query.
+
+Two kinds, for two access patterns:
+
+- ``PuckGrid``: fixed capacity per cell, updated in place (O(capacity)) when a
+  puck is picked up or put down, because pucks move rarely and one scoop must
+  not cost a rebuild. A full cell sets ``overflow``; every query then scans all
+  pucks (exact, slower) until the orchestrator rebuilds the grid with a larger
+  capacity. A grid is derived data, so a rebuild never changes a result.
+- ``CsrGrid``: compressed rows built by a counting sort (O(n + cells)), used for
+  robots, which all move every step, and for the one-shot cluster labelling. It
+  cannot overflow.
+
+Cell ``(cx, cy)`` is number ``cy * nx + cx``; coordinates outside the grid are
+clamped to the border cells, so a query never misses an item.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+
+class PuckGrid(NamedTuple):
+    counts: np.ndarray   # (n_cells,) int64, pucks in each cell
+    items: np.ndarray    # (n_cells, capacity) int64, puck indices (first counts[c] valid)
+    slot: np.ndarray     # (n_pucks,) int64, cell of each gridded puck, -1 if not gridded
+    shape: np.ndarray    # (3,) int64: nx, ny, overflow flag (0/1)
+    cell: np.ndarray     # (1,) float64, cell side (m)
+
+
+class CsrGrid(NamedTuple):
+    start: np.ndarray    # (n_cells + 1,) int64, items of cell c are items[start[c]:start[c+1]]
+    items: np.ndarray    # (n,) int64
+    cell_of: np.ndarray  # (n,) int64
+    fill: np.ndarray     # (n_cells,) int64, scratch cursor of the counting sort
+    shape: np.ndarray    # (2,) int64: nx, ny
+    cell: np.ndarray     # (1,) float64
+
+
+def grid_shape(width: float, height: float, cell: float, n_items: int | None = None
+               ) -> tuple[int, int]:
+    """Cells along x and y: sides of at least ``cell``, and about one cell per item.
+
+    Capping the cell count at the item count keeps a grid cheap for few items
+    (two robots live in one cell) while keeping O(1) items per cell at scale.
+    """
+    nx = max(1, int(width / cell))
+    ny = max(1, int(height / cell))
+    if n_items is not None and nx * ny > max(1, n_items):
+        k = (nx * ny / max(1, n_items)) ** 0.5
+        nx = max(1, int(nx / k))
+        ny = max(1, int(ny / k))
+    return nx, ny
+
+
+def make_puck_grid(width: float, height: float, min_cell: float, n_pucks: int,
+                   capacity: int) -> PuckGrid:
+    nx, ny = grid_shape(width, height, min_cell, n_pucks)
+    cell = max(width / nx, height / ny)
+    return PuckGrid(np.zeros(nx * ny, np.int64), np.full((nx * ny, capacity), -1, np.int64),
+                    np.full(n_pucks, -1, np.int64), np.array([nx, ny, 0], np.int64),
+                    np.array([cell]))
+
+
+def make_csr_grid(width: float, height: float, min_cell: float, n: int) -> CsrGrid:
+    nx, ny = grid_shape(width, height, min_cell, n)
+    cell = max(width / nx, height / ny)
+    return CsrGrid(np.zeros(nx * ny + 1, np.int64), np.zeros(n, np.int64),
+                   np.zeros(n, np.int64), np.zeros(nx * ny, np.int64),
+                   np.array([nx, ny], np.int64), np.array([cell]))
+
+
+@njit(cache=True, _nrt=False)
+def cell_coords(x, y, cell, nx, ny):
+    """Clamped integer cell coordinates of a point."""
+    cx = int(x / cell)
+    cy = int(y / cell)
+    if cx < 0:
+        cx = 0
+    elif cx >= nx:
+        cx = nx - 1
+    if cy < 0:
+        cy = 0
+    elif cy >= ny:
+        cy = ny - 1
+    return cx, cy
+
+
+@njit(cache=True, _nrt=False)
+def cell_range(x, y, reach, cell, nx, ny):
+    """Inclusive cell box (cx0, cx1, cy0, cy1) covering the disc (x, y, reach)."""
+    cx0, cy0 = cell_coords(x - reach, y - reach, cell, nx, ny)
+    cx1, cy1 = cell_coords(x + reach, y + reach, cell, nx, ny)
+    return cx0, cx1, cy0, cy1
+
+
+# ---- fixed-capacity puck grid ------------------------------------------------
+
+@njit(cache=True, _nrt=False)
+def puck_grid_insert(counts, items, slot, shape, cell, k, x, y):
+    """Put puck k at (x, y) into its cell; on a full cell set the overflow flag."""
+    nx = shape[0]
+    cx, cy = cell_coords(x, y, cell[0], nx, shape[1])
+    c = cy * nx + cx
+    n = counts[c]
+    if n >= items.shape[1]:
+        shape[2] = 1
+        slot[k] = -1
+        return False
+    items[c, n] = k
+    counts[c] = n + 1
+    slot[k] = c
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def puck_grid_remove(counts, items, slot, k):
+    """Take puck k out of its cell (order of the rest kept: results stay index-ordered)."""
+    c = slot[k]
+    if c < 0:
+        return
+    n = counts[c]
+    j = 0
+    while j < n and items[c, j] != k:
+        j += 1
+    while j < n - 1:
+        items[c, j] = items[c, j + 1]
+        j += 1
+    items[c, n - 1] = -1
+    counts[c] = n - 1
+    slot[k] = -1
+
+
+@njit(cache=True, _nrt=False)
+def puck_grid_build(counts, items, slot, shape, cell, puck_xy, puck_holder):
+    """Fill the grid with every floor puck, in index order; returns False on overflow."""
+    counts[:] = 0
+    items[:, :] = -1
+    slot[:] = -1
+    shape[2] = 0
+    for k in range(puck_xy.shape[0]):
+        if puck_holder[k] < 0:
+            puck_grid_insert(counts, items, slot, shape, cell, k, puck_xy[k, 0], puck_xy[k, 1])
+    return shape[2] == 0
+
+
+# ---- CSR grid ------------------------------------------------------------------
+
+@njit(cache=True, _nrt=False)
+def csr_build(start, items, cell_of, fill, shape, cell, xy, mask):
+    """Counting sort of the points with mask[i] != 0 into cells (index order kept)."""
+    nx = shape[0]
+    ny = shape[1]
+    start[:] = 0
+    for i in range(xy.shape[0]):
+        if mask[i] != 0:
+            cx, cy = cell_coords(xy[i, 0], xy[i, 1], cell[0], nx, ny)
+            c = cy * nx + cx
+            cell_of[i] = c
+            start[c + 1] += 1
+        else:
+            cell_of[i] = -1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    for c in range(nx * ny):
+        fill[c] = start[c]
+    for i in range(xy.shape[0]):
+        c = cell_of[i]
+        if c >= 0:
+            items[fill[c]] = i
+            fill[c] += 1

@@ -1,0 +1,369 @@
+"""Sensing: IR sectors, puck-concentration detectors, puck ahead, cluster ahead.
+
+Sector geometry is precomputed once per scenario as ``sector_geom (5, 6)``:
+rows S1..S5, columns ``cos/sin`` of the clockwise edge, the counter-clockwise
+edge and the mid direction, all relative to the heading. A robot rotates them
+by its heading (no trigonometry per puck), and a puck is assigned to sector k
+when its bearing lies in ``(lo_k, hi_k]`` -- cross products against the edges,
+so boundaries are exact and each puck lands in at most one sector.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from controllers.api import (
+    OBS_BLOCKED,
+    OBS_CLUSTER_AHEAD,
+    OBS_CONC,
+    OBS_DT,
+    OBS_GOAL_BEARING,
+    OBS_GOAL_DISTANCE,
+    OBS_GRIP_EVENT,
+    OBS_HAS_GOAL,
+    OBS_HOLDING,
+    OBS_IR,
+    OBS_OMEGA,
+    OBS_OMEGA_MAX,
+    OBS_PUCK_AHEAD,
+    OBS_SECTOR_HALF,
+    OBS_THETA,
+    OBS_TIME,
+    OBS_V,
+    OBS_V_MAX,
+    OBS_X,
+    OBS_Y,
+)
+from swarm.kernels.collide import (
+    point_rect_distance,
+    sector_hits_disc,
+    sector_hits_rect,
+    sector_hits_walls,
+)
+from swarm.kernels.grid import cell_range
+from swarm.kernels.kinematics import wrap_angle
+
+N_SECTORS = 5
+
+
+def sector_geometry(centres_rad, half_rad):
+    """``(5, 6)`` relative edge/mid unit vectors of the sectors."""
+    g = np.zeros((len(centres_rad), 6))
+    for k, c in enumerate(centres_rad):
+        g[k] = (math.cos(c - half_rad), math.sin(c - half_rad),
+                math.cos(c + half_rad), math.sin(c + half_rad), math.cos(c), math.sin(c))
+    return g
+
+
+def sector_boundaries(centres_rad, half_rad):
+    """Distinct sector edges, clockwise first, and the count -> sector lookup table.
+
+    Returns ``edges (B, 2)`` (relative unit vectors) and ``lookup (B + 1,)``:
+    a direction strictly counter-clockwise of exactly m edges lies in sector
+    ``lookup[m]`` (-1: a gap or outside). Bearings in ``(lo, hi]`` belong to a
+    sector, so a direction on a shared edge goes to the clockwise sector.
+    Sectors must lie within +-90 deg of the heading.
+    """
+    angles = sorted({round(c + d * half_rad, 12) for c in centres_rad for d in (-1.0, 1.0)})
+    if angles[0] < -math.pi / 2 - 1e-9 or angles[-1] > math.pi / 2 + 1e-9:
+        raise ValueError("sectors must lie within +-90 deg of the heading")
+    edges = np.array([(math.cos(a), math.sin(a)) for a in angles])
+    lookup = np.full(len(angles) + 1, -1, np.int64)
+    for k, c in enumerate(centres_rad):
+        lo = angles.index(round(c - half_rad, 12))
+        lookup[lo + 1] = k  # strictly past `lo`, not past the next edge `hi`
+    return edges, lookup
+
+
+@njit(cache=True, _nrt=False)
+def world_sectors(sector_geom, c, s, out):
+    """Rotate the relative sector vectors by a heading (cos c, sin s) into out (5, 6)."""
+    for k in range(sector_geom.shape[0]):
+        for e in range(3):
+            rx = sector_geom[k, 2 * e]
+            ry = sector_geom[k, 2 * e + 1]
+            out[k, 2 * e] = c * rx - s * ry
+            out[k, 2 * e + 1] = s * rx + c * ry
+
+
+@njit(cache=True, _nrt=False)
+def sector_of(fx, fy, edges, lookup):
+    """Sector index of a direction (fx, fy) in the robot frame, or -1.
+
+    Branch-free counting of the edges the direction is strictly counter-clockwise
+    of; only directions in the front half-plane (fx > 0, or straight left) count.
+    """
+    m = 0
+    for e in range(edges.shape[0]):
+        m += edges[e, 0] * fy - edges[e, 1] * fx > 0.0
+    front = (fx > 0.0) | ((fx == 0.0) & (fy > 0.0))
+    return lookup[m] if front else -1
+
+
+@njit(cache=True, _nrt=False)
+def ir_bits(i, x, y, ws, reach, radius, width, height, circles, rects, robot_xy,
+            r_start, r_items, r_shape, r_cell, out, row):
+    """Obstacle-in-sector bits of robot i (walls, obstacles, other robots) into
+    out[row, OBS_IR:OBS_IR + 5]."""
+    for k in range(N_SECTORS):
+        out[row, OBS_IR + k] = 0.0
+    if min(min(x, width - x), min(y, height - y)) <= reach:
+        for k in range(N_SECTORS):
+            if sector_hits_walls(x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3],
+                                 ws[k, 4], ws[k, 5], width, height):
+                out[row, OBS_IR + k] = 1.0
+    for o in range(circles.shape[0]):
+        if math.hypot(x - circles[o, 0], y - circles[o, 1]) - circles[o, 2] > reach:
+            continue
+        for k in range(N_SECTORS):
+            if out[row, OBS_IR + k] == 0.0 and sector_hits_disc(
+                    x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3], ws[k, 4], ws[k, 5],
+                    circles[o, 0], circles[o, 1], circles[o, 2]):
+                out[row, OBS_IR + k] = 1.0
+    for o in range(rects.shape[0]):
+        if point_rect_distance(x, y, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3],
+                               rects[o, 4]) > reach:
+            continue
+        for k in range(N_SECTORS):
+            if out[row, OBS_IR + k] == 0.0 and sector_hits_rect(
+                    x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3], ws[k, 4], ws[k, 5],
+                    rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3], rects[o, 4]):
+                out[row, OBS_IR + k] = 1.0
+    nx = r_shape[0]
+    lim = reach + radius
+    cx0, cx1, cy0, cy1 = cell_range(x, y, lim, r_cell[0], nx, r_shape[1])
+    for cy in range(cy0, cy1 + 1):
+        for cx in range(cx0, cx1 + 1):
+            c = cy * nx + cx
+            for a in range(r_start[c], r_start[c + 1]):
+                j = r_items[a]
+                if j == i:
+                    continue
+                dx = robot_xy[j, 0] - x
+                dy = robot_xy[j, 1] - y
+                if dx * dx + dy * dy > lim * lim:
+                    continue
+                for k in range(N_SECTORS):
+                    if out[row, OBS_IR + k] == 0.0 and sector_hits_disc(
+                            x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3], ws[k, 4],
+                            ws[k, 5], robot_xy[j, 0], robot_xy[j, 1], radius):
+                        out[row, OBS_IR + k] = 1.0
+
+
+@njit(cache=True, _nrt=False)
+def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
+    """Floor pucks per sector, whole arena (SPEC §1): exact counts into
+    out[row, OBS_CONC:OBS_CONC + 5].
+
+    The hot loop is branch-free; the usual case of five sectors that tile the
+    front half-plane (six edges) has its edges held in registers.
+    """
+    if edges.shape[0] == 6 and lookup[0] == -1 and lookup[6] == -1:
+        _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row)
+        return
+    n_edges = edges.shape[0]
+    n0 = n1 = n2 = n3 = n4 = 0.0  # scalar accumulators: no allocation, no branches
+    for p in range(puck_xy.shape[0]):
+        dx = puck_xy[p, 0] - x
+        dy = puck_xy[p, 1] - y
+        fx = c * dx + s * dy
+        fy = -s * dx + c * dy
+        m = 0
+        for e in range(n_edges):
+            m += edges[e, 0] * fy - edges[e, 1] * fx > 0.0
+        ok = (puck_holder[p] < 0) & ((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
+        k = lookup[m] if ok else -1
+        n0 += k == 0
+        n1 += k == 1
+        n2 += k == 2
+        n3 += k == 3
+        n4 += k == 4
+    out[row, OBS_CONC] = n0
+    out[row, OBS_CONC + 1] = n1
+    out[row, OBS_CONC + 2] = n2
+    out[row, OBS_CONC + 3] = n3
+    out[row, OBS_CONC + 4] = n4
+
+
+@njit(cache=True, _nrt=False)
+def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
+    """``concentration_counts`` for five sectors tiling the front: the outer edges
+    are +-90 deg, so only the four inner edges are tested per puck."""
+    e1x, e1y = edges[1, 0], edges[1, 1]
+    e2x, e2y = edges[2, 0], edges[2, 1]
+    e3x, e3y = edges[3, 0], edges[3, 1]
+    e4x, e4y = edges[4, 0], edges[4, 1]
+    # m counts the inner edges strictly passed; in front, m + 1 edges are passed
+    # (edge 0 at -90 deg always), so count c_{m+1} maps to sector lookup[m + 1].
+    # Positions are Fortran-ordered (x and y each contiguous) so this loop runs
+    # on SIMD lanes.
+    c1 = c2 = c3 = c4 = c5 = 0  # integer sums: associative, so the loop vectorises
+    for p in range(puck_xy.shape[0]):
+        dx = puck_xy[p, 0] - x
+        dy = puck_xy[p, 1] - y
+        fx = c * dx + s * dy
+        fy = -s * dx + c * dy
+        ok = np.int64(puck_holder[p] < 0) & np.int64((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
+        m = np.int64(e1x * fy - e1y * fx > 0.0) + np.int64(e2x * fy - e2y * fx > 0.0) \
+            + np.int64(e3x * fy - e3y * fx > 0.0) + np.int64(e4x * fy - e4y * fx > 0.0)
+        c1 += ok & np.int64(m == 0)
+        c2 += ok & np.int64(m == 1)
+        c3 += ok & np.int64(m == 2)
+        c4 += ok & np.int64(m == 3)
+        c5 += ok & np.int64(m == 4)
+    for k in range(N_SECTORS):
+        out[row, OBS_CONC + k] = 0.0
+    out[row, OBS_CONC + lookup[1]] += c1
+    out[row, OBS_CONC + lookup[2]] += c2
+    out[row, OBS_CONC + lookup[3]] += c3
+    out[row, OBS_CONC + lookup[4]] += c4
+    out[row, OBS_CONC + lookup[5]] += c5
+
+
+@njit(cache=True, _nrt=False)
+def puck_ahead(x, y, c, s, wp, puck_xy, puck_holder, g_counts, g_items, g_shape, g_cell):
+    """(count, nearest) of floor pucks ahead of the gripper (SPEC §1 'puck ahead').
+
+    A puck is ahead when its centre is within ``ahead_cos`` of the heading and
+    at a distance from the robot centre in ``[R, gripper_offset + ahead_reach]``.
+    The nearest is the smallest distance, ties to the lowest index.
+    """
+    rmin = wp.robot_radius
+    rmax = wp.gripper_offset + wp.ahead_reach
+    count = 0
+    best = -1
+    best_d = math.inf
+    if g_shape[2] != 0:  # overflowed grid: scan every puck, exact
+        for p in range(puck_xy.shape[0]):
+            if puck_holder[p] >= 0:
+                continue
+            count, best, best_d = _ahead_one(p, x, y, c, s, rmin, rmax, wp.ahead_cos, puck_xy,
+                                             count, best, best_d)
+        return count, best
+    nx = g_shape[0]
+    cx0, cx1, cy0, cy1 = cell_range(x, y, rmax, g_cell[0], nx, g_shape[1])
+    for cy in range(cy0, cy1 + 1):
+        for cx in range(cx0, cx1 + 1):
+            cc = cy * nx + cx
+            for a in range(g_counts[cc]):
+                count, best, best_d = _ahead_one(g_items[cc, a], x, y, c, s, rmin, rmax,
+                                                 wp.ahead_cos, puck_xy, count, best, best_d)
+    return count, best
+
+
+@njit(cache=True, _nrt=False)
+def _ahead_one(p, x, y, c, s, rmin, rmax, ahead_cos, puck_xy, count, best, best_d):
+    dx = puck_xy[p, 0] - x
+    dy = puck_xy[p, 1] - y
+    d = math.sqrt(dx * dx + dy * dy)
+    if d < rmin or d > rmax or (c * dx + s * dy) < ahead_cos * d:
+        return count, best, best_d
+    if d < best_d or (d == best_d and p < best):
+        return count + 1, p, d
+    return count + 1, best, best_d
+
+
+@njit(cache=True, _nrt=False)
+def pucks_near(px, py, dist, puck_xy, puck_holder, g_counts, g_items, g_shape, g_cell):
+    """Number of floor pucks with centre within ``dist`` of (px, py)."""
+    n = 0
+    d2 = dist * dist
+    if g_shape[2] != 0:
+        for q in range(puck_xy.shape[0]):
+            if puck_holder[q] < 0:
+                dx = puck_xy[q, 0] - px
+                dy = puck_xy[q, 1] - py
+                if dx * dx + dy * dy <= d2:
+                    n += 1
+        return n
+    nx = g_shape[0]
+    cx0, cx1, cy0, cy1 = cell_range(px, py, dist, g_cell[0], nx, g_shape[1])
+    for cy in range(cy0, cy1 + 1):
+        for cx in range(cx0, cx1 + 1):
+            cc = cy * nx + cx
+            for a in range(g_counts[cc]):
+                q = g_items[cc, a]
+                dx = puck_xy[q, 0] - px
+                dy = puck_xy[q, 1] - py
+                if dx * dx + dy * dy <= d2:
+                    n += 1
+    return n
+
+
+@njit(cache=True, _nrt=False)
+def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid, obs, ws):
+    """Fill one observation row per robot (the 'sense' stage). ws: (5, 6) scratch.
+
+    Tuple fields are read into locals once: every attribute read of an array
+    inside the loop would cost an atomic reference-count pair.
+    """
+    rxy = robots.xy
+    rcs = robots.cs
+    theta = robots.theta
+    holding = robots.holding
+    rv = robots.v
+    romega = robots.omega
+    blocked = robots.blocked
+    grip_event = robots.grip_event
+    puck_xy = pucks.xy
+    holder = pucks.holder
+    circles = obst.circles
+    rects = obst.rects
+    g_counts = pgrid.counts
+    g_items = pgrid.items
+    g_shape = pgrid.shape
+    g_cell = pgrid.cell
+    r_start = rgrid.start
+    r_items = rgrid.items
+    r_shape = rgrid.shape
+    r_cell = rgrid.cell
+    t = step * wp.dt
+    for i in range(rxy.shape[0]):
+        x = rxy[i, 0]
+        y = rxy[i, 1]
+        th = theta[i]
+        c = rcs[i, 0]
+        s = rcs[i, 1]
+        world_sectors(sector_geom, c, s, ws)
+        ir_bits(i, x, y, ws, wp.ir_reach, wp.robot_radius, wp.width, wp.height, circles,
+                rects, rxy, r_start, r_items, r_shape, r_cell, obs, i)
+        concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder, obs, i)
+        total = 0.0
+        for k in range(N_SECTORS):
+            total += obs[i, OBS_CONC + k]
+        if total > 0.0:
+            for k in range(N_SECTORS):
+                obs[i, OBS_CONC + k] /= total
+        n_ahead, nearest = puck_ahead(x, y, c, s, wp, puck_xy, holder, g_counts, g_items,
+                                      g_shape, g_cell)
+        obs[i, OBS_PUCK_AHEAD] = n_ahead
+        if nearest >= 0:
+            obs[i, OBS_CLUSTER_AHEAD] = pucks_near(puck_xy[nearest, 0], puck_xy[nearest, 1],
+                                                   wp.cluster_dist, puck_xy, holder, g_counts,
+                                                   g_items, g_shape, g_cell)
+        else:
+            obs[i, OBS_CLUSTER_AHEAD] = 0.0
+        obs[i, OBS_HOLDING] = holding[i]
+        obs[i, OBS_X] = x
+        obs[i, OBS_Y] = y
+        obs[i, OBS_THETA] = th
+        obs[i, OBS_V] = rv[i]
+        obs[i, OBS_OMEGA] = romega[i]
+        obs[i, OBS_TIME] = t
+        obs[i, OBS_BLOCKED] = blocked[i]
+        obs[i, OBS_GRIP_EVENT] = grip_event[i]
+        obs[i, OBS_DT] = wp.dt
+        obs[i, OBS_V_MAX] = wp.v_max
+        obs[i, OBS_OMEGA_MAX] = wp.omega_max
+        obs[i, OBS_SECTOR_HALF] = wp.sector_half
+        if wp.has_goal != 0.0:
+            gx = wp.goal_x - x
+            gy = wp.goal_y - y
+            obs[i, OBS_HAS_GOAL] = 1.0
+            obs[i, OBS_GOAL_BEARING] = wrap_angle(math.atan2(gy, gx) - th)
+            obs[i, OBS_GOAL_DISTANCE] = math.sqrt(gx * gx + gy * gy)
+        else:
+            obs[i, OBS_HAS_GOAL] = 0.0
+            obs[i, OBS_GOAL_BEARING] = 0.0
+            obs[i, OBS_GOAL_DISTANCE] = 0.0

@@ -1,0 +1,168 @@
+"""What a run leaves behind: records in memory, and traces on disk.
+
+``Records`` holds one entry per record (the start, then every record
+interval): cluster counts and sizes, robot poses and every puck's position,
+level, holder and cluster label. ``save_trace`` writes a folder with a JSON
+manifest (scenario, seed, controller, versions) and the arrays as one NPZ;
+``load_trace`` reads it back.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+ARRAY_FIELDS = ("time_s", "n_clusters", "largest", "n_held", "robot_xy", "robot_theta",
+                "puck_xy", "puck_level", "puck_holder", "puck_cluster")
+
+
+class Cluster(NamedTuple):
+    size: int
+    cx: float
+    cy: float
+
+
+@dataclass(frozen=True)
+class Records:
+    time_s: np.ndarray        # (k,) s
+    n_clusters: np.ndarray    # (k,) int64
+    largest: np.ndarray       # (k,) int64
+    n_held: np.ndarray        # (k,) int64
+    robot_xy: np.ndarray      # (k, n, 2) m
+    robot_theta: np.ndarray   # (k, n) rad
+    puck_xy: np.ndarray       # (k, p, 2) m
+    puck_level: np.ndarray    # (k, p) int64
+    puck_holder: np.ndarray   # (k, p) int64
+    puck_cluster: np.ndarray  # (k, p) int64, -1 for held pucks
+
+    def __len__(self) -> int:
+        return int(self.time_s.shape[0])
+
+    def clusters(self, i: int) -> list[Cluster]:
+        """Clusters of record i, largest first (ties by label)."""
+        lab = self.puck_cluster[i]
+        out = []
+        for c in range(int(self.n_clusters[i])):
+            members = lab == c
+            xy = self.puck_xy[i][members]
+            out.append((c, Cluster(int(members.sum()), float(xy[:, 0].mean()),
+                                   float(xy[:, 1].mean()))))
+        out.sort(key=lambda t: (-t[1].size, t[0]))
+        return [cl for _, cl in out]
+
+
+class RecordBuffer:
+    """Appends records during a run; ``freeze`` stacks them into ``Records``."""
+
+    def __init__(self) -> None:
+        self._rows: dict[str, list] = {f: [] for f in ARRAY_FIELDS}
+
+    def append(self, **row: Any) -> None:
+        for f in ARRAY_FIELDS:
+            self._rows[f].append(np.array(row[f], copy=True))
+
+    def freeze(self) -> Records:
+        return Records(**{f: np.stack(v) if v else np.zeros(0) for f, v in self._rows.items()})
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One run: its outcome, its records and where it came from."""
+
+    scenario: Any
+    controller: str
+    controller_params: dict
+    seed: int
+    n_steps: int
+    foraging_time_s: float          # first record with one cluster and none held; nan if none
+    censored: bool
+    goal_reached: bool
+    goal_time_s: float              # nan unless goal_reached
+    path_length: np.ndarray         # (n,) m
+    min_clearance: np.ndarray       # (n,) m
+    events: dict
+    records: Records
+    wall_time_s: float = 0.0
+    versions: dict = field(default_factory=dict)
+
+    @property
+    def foraging_time_min(self) -> float:
+        return self.foraging_time_s / 60.0
+
+    def manifest(self) -> dict:
+        from swarm.scenario import scenario_to_dict
+
+        return {
+            "scenario": scenario_to_dict(self.scenario),
+            "controller": self.controller,
+            "controller_params": self.controller_params,
+            "seed": self.seed,
+            "n_steps": self.n_steps,
+            "foraging_time_s": None if math.isnan(self.foraging_time_s) else self.foraging_time_s,
+            "censored": self.censored,
+            "goal_reached": self.goal_reached,
+            "goal_time_s": None if math.isnan(self.goal_time_s) else self.goal_time_s,
+            "path_length": self.path_length.tolist(),
+            "min_clearance": self.min_clearance.tolist(),
+            "events": self.events,
+            "wall_time_s": self.wall_time_s,
+            "versions": self.versions,
+        }
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write a file so that readers see the old content or the new, never a part."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_trace(result: RunResult, out_dir: str | Path) -> Path:
+    """Write ``manifest.json`` and ``records.npz`` into ``out_dir``."""
+    import io
+
+    out = Path(out_dir)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **{f: getattr(result.records, f) for f in ARRAY_FIELDS})
+    atomic_write_bytes(out / "records.npz", buf.getvalue())
+    atomic_write_bytes(out / "manifest.json",
+                       json.dumps(result.manifest(), indent=2, sort_keys=True).encode())
+    return out
+
+
+def load_trace(out_dir: str | Path) -> RunResult:
+    """Read a trace written by ``save_trace``."""
+    from swarm.scenario import build_scenario
+
+    out = Path(out_dir)
+    m = json.loads((out / "manifest.json").read_text())
+    with np.load(out / "records.npz") as z:
+        records = Records(**{f: z[f] for f in ARRAY_FIELDS})
+
+    def num(x: Any) -> float:
+        return math.nan if x is None else float(x)
+
+    return RunResult(
+        scenario=build_scenario(m["scenario"]), controller=m["controller"],
+        controller_params=m["controller_params"], seed=m["seed"], n_steps=m["n_steps"],
+        foraging_time_s=num(m["foraging_time_s"]), censored=m["censored"],
+        goal_reached=m["goal_reached"], goal_time_s=num(m["goal_time_s"]),
+        path_length=np.array(m["path_length"]), min_clearance=np.array(m["min_clearance"]),
+        events=m["events"], records=records, wall_time_s=m["wall_time_s"],
+        versions=m["versions"])

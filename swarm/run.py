@@ -1,0 +1,195 @@
+"""One run of one controller in one scenario, in memory (no files).
+
+``run(scenario, controller, seed)`` builds the world, hands the compiled
+pipeline of ``swarm.step`` chunks of ``record_steps`` steps, and between
+chunks labels the clusters, stores a record and checks the end condition:
+the first record with all pucks in one cluster and none held (SPEC §1), a
+reached goal (navigation), or the time limit (censored).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from importlib.metadata import PackageNotFoundError, version
+from typing import Any
+
+import numpy as np
+
+from controllers import registry
+from controllers.api import CMD_SIZE, OBS_SIZE, SECTOR_CENTRES, params_to_array
+from swarm.kernels.clusters import label_clusters
+from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
+from swarm.kernels.grip import N_EVENTS
+from swarm.kernels.sense import sector_boundaries, sector_geometry
+from swarm.params import WorldParams, steps_per, world_params
+from swarm.record import RecordBuffer, RunResult
+from swarm.scenario import Scenario
+from swarm.state import initial_state
+from swarm.step import (
+    FAULT_MESSAGES,
+    STATUS_FAULT,
+    STATUS_GOAL,
+    Scratch,
+    compiled_advance,
+    python_advance,
+)
+
+
+class ControllerError(RuntimeError):
+    """A controller raised, or returned a non-finite or out-of-range command."""
+
+
+def versions() -> dict[str, str]:
+    import numba
+
+    try:
+        own = version("swarm-foraging")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        own = "unknown"
+    return {"swarm-foraging": own, "numpy": np.__version__, "numba": numba.__version__}
+
+
+def resolve_controller(controller: Any) -> Any:
+    return registry.get(controller) if isinstance(controller, str) else controller
+
+
+def resolve_params(ctrl: Any, controller_params: Any) -> Any:
+    if controller_params is None:
+        return ctrl.make_params()
+    if isinstance(controller_params, dict):
+        return ctrl.make_params(**controller_params)
+    ctrl.validate(controller_params)
+    return controller_params
+
+
+class World:
+    """Every array of a running world, built once per run (the loop's arguments)."""
+
+    def __init__(self, scenario: Scenario, seed: int) -> None:
+        self.scenario = scenario
+        self.seed = int(seed)
+        self.wp: WorldParams = world_params(scenario)
+        wp = self.wp
+        self.robots, self.pucks, self.obst = initial_state(scenario, wp, self.seed)
+        n = self.robots.xy.shape[0]
+        p = self.pucks.xy.shape[0]
+        self.capacity = scenario.engine.puck_cell_capacity
+        self.pgrid = make_puck_grid(wp.width, wp.height, wp.cluster_dist, p, self.capacity)
+        self.rebuild_puck_grid()
+        robot_cell = max(wp.ir_reach + wp.robot_radius, 2 * wp.robot_radius + 2 * wp.v_max * wp.dt)
+        self.rgrid = make_csr_grid(wp.width, wp.height, robot_cell, n)
+        self.cgrid = make_csr_grid(wp.width, wp.height, max(wp.cluster_dist, 1e-9), p)
+        edges, lookup = sector_boundaries(SECTOR_CENTRES, wp.sector_half)
+        self.scratch = Scratch(
+            obs=np.zeros((n, OBS_SIZE)), cmd=np.zeros((n, CMD_SIZE)),
+            sector_geom=sector_geometry(SECTOR_CENTRES, wp.sector_half),
+            sector_edges=edges, sector_lookup=lookup, ws=np.zeros((5, 6)),
+            cand=np.zeros(n, np.int64), events=np.zeros(N_EVENTS, np.int64),
+            status=np.zeros(4, np.int64))
+        self.mask_ones = np.ones(n, np.int64)
+        self.parent = np.zeros(p, np.int64)
+        self.labels = np.full(p, -1, np.int64)
+        self.sizes = np.zeros(p, np.int64)
+        self.centroids = np.zeros((p, 2))
+
+    def rebuild_puck_grid(self) -> None:
+        """Rebuild the puck grid, doubling its capacity until nothing overflows."""
+        while True:
+            g = self.pgrid
+            if puck_grid_build(g.counts, g.items, g.slot, g.shape, g.cell, self.pucks.xy,
+                               self.pucks.holder):
+                return
+            self.capacity *= 2
+            wp = self.wp
+            self.pgrid = make_puck_grid(wp.width, wp.height, wp.cluster_dist,
+                                        self.pucks.xy.shape[0], self.capacity)
+
+    def label(self) -> int:
+        c = self.cgrid
+        return int(label_clusters(self.pucks.xy, self.pucks.holder, self.wp.cluster_dist,
+                                  c.start, c.items, c.cell_of, c.fill, c.shape, c.cell,
+                                  self.parent, self.labels, self.sizes, self.centroids))
+
+    def record_into(self, buf: RecordBuffer, step: int) -> tuple[int, int]:
+        n_clusters = self.label()
+        n_held = int(np.sum(self.robots.holding))
+        largest = int(self.sizes[:n_clusters].max()) if n_clusters else 0
+        buf.append(time_s=step * self.wp.dt, n_clusters=n_clusters, largest=largest,
+                   n_held=n_held, robot_xy=self.robots.xy, robot_theta=self.robots.theta,
+                   puck_xy=self.pucks.xy, puck_level=self.pucks.level,
+                   puck_holder=self.pucks.holder, puck_cluster=self.labels)
+        return n_clusters, n_held
+
+
+def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed: int = 0,
+        controller_params: Any = None) -> RunResult:
+    """Simulate until the pucks form one cluster, the goal is reached, or time runs out.
+
+    ``controller`` is a registered name or a controller object (compiled
+    ``Controller`` or ``PythonController``); ``controller_params`` a dict of
+    overrides or a ``Params`` instance. Raises ``ControllerError`` when the
+    controller faults, with the controller, robot and step.
+    """
+    t0 = time.perf_counter()
+    scenario = scenario or Scenario()
+    if seed < 0:
+        raise ValueError(f"seed must be >= 0, got {seed}")
+    ctrl = resolve_controller(controller)
+    params = resolve_params(ctrl, controller_params)
+    world = World(scenario, seed)
+    wp = world.wp
+    n = world.robots.xy.shape[0]
+    memory = np.ascontiguousarray(ctrl.init_memory(params, n), dtype=np.float64)
+    if memory.ndim != 2 or memory.shape[0] != n:
+        raise ControllerError(f"controller {ctrl.name!r}: init_memory returned shape "
+                              f"{memory.shape}, expected ({n}, n_memory)")
+    cparams = params_to_array(params)
+    total_steps = steps_per(scenario.time.limit_s, wp.dt)
+    record_steps = int(wp.record_steps)
+    has_pucks = world.pucks.xy.shape[0] > 0
+    loop = compiled_advance(wp, world.robots, world.pucks, world.obst, world.pgrid,
+                            world.rgrid, world.scratch) if ctrl.compiled else None
+
+    buf = RecordBuffer()
+    step = 0
+    n_clusters, n_held = world.record_into(buf, step)
+    finished = has_pucks and n_clusters == 1 and n_held == 0
+    goal_reached = False
+    while not finished and step < total_steps:
+        chunk = min(record_steps, total_steps - step)
+        args = (step, chunk, world.seed, wp, world.robots, world.pucks, world.obst,
+                world.pgrid, world.rgrid, world.scratch, memory, cparams, world.mask_ones)
+        if loop is not None:
+            done, raised = loop(ctrl.decide, *args), None
+        else:
+            done, raised = python_advance(ctrl.decide, *args)
+        step += done
+        status = world.scratch.status
+        if status[0] == STATUS_FAULT:
+            robot, code, at = int(status[1]), int(status[2]), int(status[3])
+            detail = f": {raised!r}" if raised is not None else \
+                f": {world.scratch.cmd[robot].tolist()}"
+            raise ControllerError(
+                f"controller {ctrl.name!r}, robot {robot}, step {at} (t = {at * wp.dt:.1f} s) "
+                f"{FAULT_MESSAGES[code]}{detail}") from raised
+        if world.pgrid.shape[2] != 0:
+            world.rebuild_puck_grid()
+        if status[0] == STATUS_GOAL:
+            goal_reached = True
+            world.record_into(buf, step)
+            break
+        if step % record_steps == 0 or step == total_steps:
+            n_clusters, n_held = world.record_into(buf, step)
+            finished = has_pucks and n_clusters == 1 and n_held == 0
+    forage = step * wp.dt if finished else math.nan
+    return RunResult(
+        scenario=scenario, controller=ctrl.name, controller_params=params._asdict(),
+        seed=world.seed, n_steps=step, foraging_time_s=forage,
+        censored=has_pucks and not finished, goal_reached=goal_reached,
+        goal_time_s=step * wp.dt if goal_reached else math.nan,
+        path_length=world.robots.path_length.copy(),
+        min_clearance=world.robots.min_clearance.copy(),
+        events=dict(zip(("pickups", "drops", "clipped_moves", "releases"),
+                        (int(e) for e in world.scratch.events), strict=True)),
+        records=buf.freeze(), wall_time_s=time.perf_counter() - t0, versions=versions())

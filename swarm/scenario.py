@@ -1,0 +1,323 @@
+"""Scenarios: every SPEC §1 parameter, validated, loaded from TOML.
+
+A ``Scenario`` is a frozen pydantic model with one section per concern. It is
+the Python-side description of a world; ``swarm.params.world_params`` turns it
+into the ``NamedTuple`` the kernels read. Unknown keys are refused with the key
+path and the closest valid name; out-of-range values with the path and range.
+
+>>> s = Scenario()
+>>> s.robots.count, s.pucks.layout, s.arena.width
+(2, 'grid', 1.5)
+>>> apply_overrides(s, ["robots.count=3"]).robots.count
+3
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import sys
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+import tomli_w
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be built; the message names the key path and the valid range."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Arena(_Section):
+    width: float = Field(1.5, gt=0, description="m [seed]")
+    height: float = Field(1.5, gt=0, description="m [seed]")
+
+
+class Robots(_Section):
+    count: int = Field(2, ge=1, description="robots [seed]")
+    radius: float = Field(0.036, gt=0, description="m, disc radius R [seed]")
+    v_max: float = Field(0.1, gt=0, description="m/s [default]")
+    omega_max: float = Field(2.0, gt=0, description="rad/s [default]")
+    start_poses: list[Annotated[list[float], Field(min_length=3, max_length=3)]] | None = Field(
+        None, description="[[x, y, theta_rad], ...]; random poses when absent [seed]")
+    placement_tries: int = Field(10_000, ge=1, description="tries per robot for a free pose")
+
+
+class Time(_Section):
+    dt: float = Field(0.1, gt=0, le=1.0, description="s, step [default]")
+    limit_s: float = Field(8 * 3600.0, gt=0, description="s, a run past it is censored [default]")
+    record_every_s: float = Field(60.0, gt=0, description="s, record interval [seed]")
+
+
+class Pucks(_Section):
+    radius: float = Field(0.015, gt=0, description="m [seed]")
+    layout: Literal["grid", "random", "custom"] = Field("grid", description="[seed]: 7x7 grid")
+    grid_rows: int = Field(7, ge=1, description="[seed]")
+    grid_cols: int = Field(7, ge=1, description="[seed]")
+    grid_spacing: float | None = Field(None, gt=0, description="m; default side/8 [default]")
+    count: int = Field(49, ge=0, description="pucks for the random layout")
+    positions: list[Annotated[list[float], Field(min_length=2, max_length=2)]] | None = Field(
+        None, description="[[x, y], ...] for the custom layout")
+    placement_tries: int = Field(10_000, ge=1, description="tries per puck (random layout)")
+
+
+class Sensors(_Section):
+    ir_range: float = Field(0.072, gt=0, description="m beyond the body, = robot diameter [seed]")
+    sector_width_deg: float = Field(36.0, gt=0, le=36.0, description="deg per sector [default]")
+
+
+class Gripper(_Section):
+    mode: Literal["tsankova", "beckers"] = Field("tsankova", description="[seed] / [lit]")
+    scoop_tolerance: float = Field(0.5, gt=0, le=1.0,
+                                   description="fraction of r_puck; the puck fits the U [seed]")
+    ahead_angle_deg: float = Field(30.0, gt=0, le=90.0,
+                                   description="deg, puck-ahead cone [default]")
+    ahead_reach: float = Field(1.0, gt=0, description="puck diameters beyond the gripper [default]")
+    beckers_threshold: int = Field(3, ge=2, description="pucks that trigger release [lit]")
+
+
+class Tracking(_Section):
+    k_x: float = Field(10.0, ge=0, description="1/s, Kanayama [lit]")
+    k_y: float = Field(64.0, ge=0, description="1/m^2, Kanayama [lit]")
+    k_theta: float = Field(16.0, ge=0, description="1/m, Kanayama [lit]")
+    max_lead_steps: float = Field(2.0, gt=0,
+                                  description="reference lead before re-anchoring, in v_max*dt")
+
+
+class Clusters(_Section):
+    gap_diameters: float = Field(1.0, ge=0, description="max edge gap, puck diameters [seed]")
+
+
+class Goal(_Section):
+    x: float
+    y: float
+    radius: float = Field(0.05, gt=0, description="m, reached when the centre is this close")
+
+
+class Obstacle(_Section):
+    kind: Literal["circle", "rect"]
+    x: float
+    y: float
+    radius: float | None = Field(None, gt=0, description="m (circle)")
+    width: float | None = Field(None, gt=0, description="m (rect)")
+    height: float | None = Field(None, gt=0, description="m (rect)")
+    angle_deg: float = Field(0.0, description="deg (rect), counter-clockwise")
+
+    @model_validator(mode="after")
+    def _shape_fields(self) -> Obstacle:
+        if self.kind == "circle" and self.radius is None:
+            raise ValueError("a circle obstacle needs 'radius' (> 0)")
+        if self.kind == "rect" and (self.width is None or self.height is None):
+            raise ValueError("a rect obstacle needs 'width' and 'height' (> 0)")
+        return self
+
+
+class Engine(_Section):
+    puck_cell_capacity: int = Field(16, ge=1, description="pucks per grid cell before overflow")
+
+
+class Scenario(_Section):
+    """A whole world. Defaults are SPEC §1's canonical task."""
+
+    name: str = "canonical"
+    arena: Arena = Arena()
+    robots: Robots = Robots()
+    time: Time = Time()
+    pucks: Pucks = Pucks()
+    sensors: Sensors = Sensors()
+    gripper: Gripper = Gripper()
+    tracking: Tracking = Tracking()
+    clusters: Clusters = Clusters()
+    goal: Goal | None = None
+    obstacles: list[Obstacle] = []
+    engine: Engine = Engine()
+
+    @model_validator(mode="after")
+    def _fits(self) -> Scenario:
+        w, h = self.arena.width, self.arena.height
+        R = self.robots.radius
+        if 2 * R >= min(w, h):
+            raise ValueError(f"robots.radius: {R} m does not fit the {w} x {h} m arena "
+                             f"(needs < {min(w, h) / 2})")
+        r = self.pucks.radius
+        for i, (x, y) in enumerate(puck_layout_points(self) or []):
+            if not (r <= x <= w - r and r <= y <= h - r):
+                raise ValueError(f"pucks: puck {i} at ({x:.4g}, {y:.4g}) lies outside the arena "
+                                 f"(centres must be within [{r}, {w - r}] x [{r}, {h - r}])")
+        if self.robots.start_poses is not None:
+            if len(self.robots.start_poses) != self.robots.count:
+                raise ValueError(f"robots.start_poses: {len(self.robots.start_poses)} poses "
+                                 f"given for robots.count = {self.robots.count}")
+        if self.goal is not None and not (0 <= self.goal.x <= w and 0 <= self.goal.y <= h):
+            raise ValueError(f"goal: ({self.goal.x}, {self.goal.y}) lies outside the arena "
+                             f"[0, {w}] x [0, {h}]")
+        return self
+
+
+def grid_spacing(s: Scenario) -> float:
+    """Spacing of the grid layout: explicit, or side / (cols + 1) (SPEC: side/8 for 7x7)."""
+    if s.pucks.grid_spacing is not None:
+        return s.pucks.grid_spacing
+    return min(s.arena.width / (s.pucks.grid_cols + 1), s.arena.height / (s.pucks.grid_rows + 1))
+
+
+def puck_layout_points(s: Scenario) -> list[tuple[float, float]] | None:
+    """Puck centres of the deterministic layouts (grid, custom); None for random."""
+    p = s.pucks
+    if p.layout == "custom":
+        return [(float(x), float(y)) for x, y in (p.positions or [])]
+    if p.layout == "random":
+        return None
+    d = grid_spacing(s)
+    x0 = s.arena.width / 2 - d * (p.grid_cols - 1) / 2
+    y0 = s.arena.height / 2 - d * (p.grid_rows - 1) / 2
+    if d < 2 * p.radius:
+        raise ValueError(f"pucks.grid_spacing: {d:.4g} m makes pucks overlap "
+                         f"(needs >= {2 * p.radius} m, one puck diameter)")
+    return [(x0 + c * d, y0 + rr * d) for rr in range(p.grid_rows) for c in range(p.grid_cols)]
+
+
+# ---- validation errors with key paths and suggestions -------------------------
+
+def _fields_at(model: type[BaseModel], loc: tuple) -> list[str]:
+    """Valid field names of the section a location points into."""
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part)
+        if field is None:
+            return []
+        ann = field.annotation
+        candidates = [a for a in getattr(ann, "__args__", (ann,)) if isinstance(a, type)]
+        sub = [a for a in candidates if issubclass(a, BaseModel)]
+        if not sub:
+            inner = [a for a in getattr(ann, "__args__", ()) for a in getattr(a, "__args__", (a,))]
+            sub = [a for a in inner if isinstance(a, type) and issubclass(a, BaseModel)]
+        if not sub:
+            return []
+        model = sub[0]
+    return list(model.model_fields)
+
+
+def _format_errors(err: ValidationError) -> str:
+    lines = []
+    for e in err.errors():
+        loc = tuple(e["loc"])
+        path = ".".join(str(p) for p in loc) or "scenario"
+        if e["type"] == "extra_forbidden":
+            valid = _fields_at(Scenario, loc)
+            close = difflib.get_close_matches(str(loc[-1]), valid, n=1)
+            hint = f" (did you mean {'.'.join(str(p) for p in loc[:-1] + (close[0],))!r}?)" \
+                if close else ""
+            lines.append(f"{path}: unknown key{hint}; valid keys here: {', '.join(valid)}")
+        else:
+            msg = e["msg"].removeprefix("Value error, ")
+            lines.append(f"{path}: {msg}" + (f" (got {e['input']!r})" if "input" in e
+                                             and not isinstance(e["input"], dict) else ""))
+    return "invalid scenario:\n  " + "\n  ".join(lines)
+
+
+def build_scenario(data: dict[str, Any]) -> Scenario:
+    """A validated ``Scenario`` from nested plain data; raises ``ScenarioError``."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        raise ScenarioError(_format_errors(err)) from None
+
+
+def scenario_to_dict(s: Scenario) -> dict[str, Any]:
+    """Plain nested data, without absent optional values (TOML has no null)."""
+    return _drop_none(s.model_dump(mode="json"))
+
+
+def _drop_none(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _drop_none(v) for k, v in x.items() if v is not None}
+    if isinstance(x, list):
+        return [_drop_none(v) for v in x]
+    return x
+
+
+def scenario_to_toml(s: Scenario) -> str:
+    """The full scenario as TOML; ``scenario_from_toml`` loads it back unchanged."""
+    return tomli_w.dumps(scenario_to_dict(s))
+
+
+def scenario_from_toml(text: str) -> Scenario:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"scenario is not valid TOML: {err}") from None
+    return build_scenario(data)
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
+    parts = path.split(".")
+    node = data
+    for part in parts[:-1]:
+        nxt = node.get(part)
+        if nxt is None:
+            nxt = node[part] = {}
+        if not isinstance(nxt, dict):
+            raise ScenarioError(f"{path}: {part!r} is not a section")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def apply_overrides(s: Scenario, overrides: list[str] | None) -> Scenario:
+    """``key.path=value`` overrides (TOML values; bare words are strings), validated."""
+    if not overrides:
+        return s
+    data = scenario_to_dict(s)
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ScenarioError(f"override {item!r} must look like section.key=value")
+        _set_path(data, key.strip(), _parse_value(value.strip()))
+    return build_scenario(data)
+
+
+def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None) -> Scenario:
+    """A scenario from a TOML file (defaults when ``path`` is None), then overrides."""
+    s = Scenario() if path is None else scenario_from_toml(Path(path).read_text())
+    return apply_overrides(s, overrides)
+
+
+def canonical_scenario() -> Scenario:
+    """SPEC §1's canonical task: 1.5 m arena, 2 robots, 49 pucks on a 7x7 grid."""
+    return Scenario()
+
+
+def constant_density_scenario(n_robots: int, base: Scenario | None = None) -> Scenario:
+    """``n_robots`` robots with pucks and arena area scaled from ``base`` at the same density.
+
+    The arena side and the grid's rows and columns grow with sqrt(n_robots / count):
+    for 100 robots, a 10.6 m square with 49 x 49 pucks.
+    """
+    base = base or Scenario()
+    k = n_robots / base.robots.count
+    scale = math.sqrt(k)
+    rows = max(1, round(base.pucks.grid_rows * scale))
+    cols = max(1, round(base.pucks.grid_cols * scale))
+    return apply_overrides(base, [
+        f"name='density_{n_robots}'",
+        f"arena.width={base.arena.width * scale!r}", f"arena.height={base.arena.height * scale!r}",
+        f"robots.count={n_robots}", f"pucks.grid_rows={rows}", f"pucks.grid_cols={cols}",
+    ])

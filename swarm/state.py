@@ -1,0 +1,147 @@
+"""World state as a struct of arrays: one row per robot or puck.
+
+``Robots`` and ``Pucks`` are ``NamedTuple``s of numpy arrays (numba passes them
+to kernels as tuples of arrays). Fields are never rebound; arrays are updated in
+place, each by the one stage that owns it (see ``swarm.step``). Cold metadata
+(names, scenario text) stays on the Python side in ``swarm.run``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from swarm.kernels import rng
+from swarm.kernels.collide import disc_free
+from swarm.params import WorldParams
+from swarm.scenario import Scenario, ScenarioError, puck_layout_points
+
+
+class Robots(NamedTuple):
+    xy: np.ndarray            # (n, 2) m                         owner: move
+    theta: np.ndarray         # (n,) rad, in (-pi, pi]           owner: move
+    cs: np.ndarray            # (n, 2) cos, sin of theta (cache)  owner: move
+    v: np.ndarray             # (n,) m/s applied                 owner: track
+    omega: np.ndarray         # (n,) rad/s applied               owner: track
+    holding: np.ndarray       # (n,) int64 pucks held            owner: grip
+    held: np.ndarray          # (n, capacity) int64 puck ids, -1 owner: grip
+    blocked: np.ndarray       # (n,) int64, last move clipped    owner: move
+    grip_event: np.ndarray    # (n,) int64, scoop released       owner: grip
+    ref_xy: np.ndarray        # (n, 2) m, Kanayama reference     owner: track
+    ref_theta: np.ndarray     # (n,) rad                         owner: track
+    ref_valid: np.ndarray     # (n,) int64                       owner: track
+    path_length: np.ndarray   # (n,) m travelled                 owner: move
+    min_clearance: np.ndarray  # (n,) m to walls/obstacles        owner: move
+
+
+class Pucks(NamedTuple):
+    xy: np.ndarray            # (p, 2) m, Fortran order          owner: grip
+    level: np.ndarray         # (p,) int64 stack level, 0 floor  owner: grip
+    holder: np.ndarray        # (p,) int64 robot or -1           owner: grip
+
+
+class Obstacles(NamedTuple):
+    circles: np.ndarray       # (k, 3): cx, cy, r
+    rects: np.ndarray         # (k, 5): cx, cy, half_w, half_h, angle (rad)
+
+
+def make_obstacles(s: Scenario) -> Obstacles:
+    circles = [(o.x, o.y, o.radius) for o in s.obstacles if o.kind == "circle"]
+    rects = [(o.x, o.y, o.width / 2, o.height / 2, math.radians(o.angle_deg))
+             for o in s.obstacles if o.kind == "rect"]
+    return Obstacles(np.array(circles, np.float64).reshape(-1, 3),
+                     np.array(rects, np.float64).reshape(-1, 5))
+
+
+def _start_poses(s: Scenario, wp: WorldParams, obst: Obstacles, seed: int) -> np.ndarray:
+    """Random non-overlapping start poses (SPEC §1), or the scenario's own."""
+    n = s.robots.count
+    poses = np.zeros((n, 3))
+    R = wp.robot_radius
+    cand = np.arange(n, dtype=np.int64)
+    if s.robots.start_poses is not None:
+        poses[:] = np.asarray(s.robots.start_poses, np.float64)
+        for i in range(n):
+            if not disc_free(i, poses[i, 0], poses[i, 1], R, wp.width, wp.height,
+                             obst.circles, obst.rects, poses[:, :2].copy(), cand, i):
+                raise ScenarioError(f"robots.start_poses[{i}]: robot {i} at "
+                                    f"({poses[i, 0]}, {poses[i, 1]}) overlaps a wall, an "
+                                    "obstacle or an earlier robot")
+        return poses
+    draw = 0
+    for i in range(n):
+        for _ in range(s.robots.placement_tries):
+            x = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw, R, wp.width - R)
+            y = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw + 1, R, wp.height - R)
+            th = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw + 2, -math.pi, math.pi)
+            draw += 3
+            poses[i] = x, y, th
+            if disc_free(i, x, y, R, wp.width, wp.height, obst.circles, obst.rects,
+                         poses[:, :2].copy(), cand, i):
+                break
+        else:
+            raise ScenarioError(
+                f"robots.count: could not place robot {i + 1} of {n} without overlap after "
+                f"robots.placement_tries = {s.robots.placement_tries} tries in the "
+                f"{wp.width} x {wp.height} m arena; lower robots.count or enlarge the arena")
+    return poses
+
+
+def _random_pucks(s: Scenario, obst: Obstacles, seed: int) -> np.ndarray:
+    r = s.pucks.radius
+    w, h = s.arena.width, s.arena.height
+    pts = np.zeros((s.pucks.count, 2))
+    draw = 0
+    for k in range(s.pucks.count):
+        for _ in range(s.pucks.placement_tries):
+            x = rng.uniform_range(seed, rng.STREAM_PUCK_LAYOUT, k, 0, draw, r, w - r)
+            y = rng.uniform_range(seed, rng.STREAM_PUCK_LAYOUT, k, 0, draw + 1, r, h - r)
+            draw += 2
+            if k and np.min(np.hypot(pts[:k, 0] - x, pts[:k, 1] - y)) < 2 * r:
+                continue
+            if _obstacle_clear(x, y, r, obst):
+                pts[k] = x, y
+                break
+        else:
+            raise ScenarioError(f"pucks.count: could not place puck {k + 1} of "
+                                f"{s.pucks.count} without overlap after pucks.placement_tries = "
+                                f"{s.pucks.placement_tries} tries; lower pucks.count")
+    return pts
+
+
+def _obstacle_clear(x: float, y: float, r: float, obst: Obstacles) -> bool:
+    from swarm.kernels.collide import obstacle_clearance
+
+    return obstacle_clearance(x, y, obst.circles, obst.rects) >= r
+
+
+def initial_state(s: Scenario, wp: WorldParams, seed: int) -> tuple[Robots, Pucks, Obstacles]:
+    """The world at step 0 for a scenario and a run seed."""
+    obst = make_obstacles(s)
+    pts = puck_layout_points(s)
+    if pts is None:
+        puck_xy = _random_pucks(s, obst, seed)
+    else:
+        puck_xy = np.array(pts, np.float64).reshape(-1, 2)
+        for k, (x, y) in enumerate(puck_xy):
+            if not _obstacle_clear(x, y, s.pucks.radius, obst):
+                raise ScenarioError(f"pucks: puck {k} at ({x:.4g}, {y:.4g}) lies inside "
+                                    "a static obstacle")
+    p = puck_xy.shape[0]
+    # Fortran order: x and y columns each contiguous, for the SIMD sensor loops
+    pucks = Pucks(np.asfortranarray(puck_xy), np.zeros(p, np.int64),
+                  np.full(p, -1, np.int64))
+    poses = _start_poses(s, wp, obst, seed)
+    n = s.robots.count
+    cap = int(wp.capacity)
+    robots = Robots(
+        xy=np.ascontiguousarray(poses[:, :2]), theta=poses[:, 2].copy(),
+        cs=np.ascontiguousarray(np.stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])], axis=1)),
+        v=np.zeros(n), omega=np.zeros(n), holding=np.zeros(n, np.int64),
+        held=np.full((n, cap), -1, np.int64), blocked=np.zeros(n, np.int64),
+        grip_event=np.zeros(n, np.int64), ref_xy=np.ascontiguousarray(poses[:, :2]),
+        ref_theta=np.zeros(n), ref_valid=np.zeros(n, np.int64), path_length=np.zeros(n),
+        min_clearance=np.full(n, np.inf))
+    return robots, pucks, obst

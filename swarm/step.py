@@ -1,0 +1,299 @@
+"""One simulation step as a pipeline of named stages, and the compiled loop.
+
+::
+
+    STAGES = ("sense", "decide", "track", "move", "grip")
+    for each step:
+        sense   robot grid rebuilt; IR bits, C_i, puck ahead ...  kernels/sense.py
+        decide  controller.decide(obs[i], memory[i], ...) -> cmd[i], checked
+        track   MODE_HEADING: Kanayama law -> (v, omega); MODE_VELOCITY: as given;
+                both clipped to v_max, omega_max                   kernels/kinematics.py
+        move    exact arc, clipped against walls/obstacles/robots kernels/collide.py
+        grip    scoop / put down / Beckers release; held pucks follow
+                                                                   kernels/grip.py
+        step += 1; stop early on a controller fault or a reached goal
+    record      every `record_steps` steps, by the caller           swarm/run.py
+
+``advance`` runs the whole pipeline in machine code. It takes the
+controller's ``decide`` as a first-class function of the fixed signature
+``controllers.api.DECIDE_SIG`` and is compiled eagerly for exactly one
+signature, so one cached machine-code loop serves every compiled controller
+(STYLE §4). ``python_advance`` is the same pipeline driven from Python, for
+controllers written in Python; both call the same stage kernels.
+
+Every robot is processed in index order in every stage; no stage reads a value
+another stage writes in the same step except through this order.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+from numba import njit, types
+
+from controllers.api import (
+    CMD_GRIP,
+    CMD_HEADING,
+    CMD_MODE,
+    CMD_OMEGA,
+    CMD_SPEED,
+    CMD_V,
+    DECIDE_SIG,
+    GRIP_DROP,
+    GRIP_KEEP,
+    GRIP_PICK,
+    MODE_HEADING,
+    MODE_VELOCITY,
+)
+from swarm.kernels.collide import clip_move, static_clearance
+from swarm.kernels.grid import CsrGrid, PuckGrid, cell_range, csr_build
+from swarm.kernels.grip import EVENT_CLIPPED, grip_all
+from swarm.kernels.kinematics import clip, kanayama_cs
+from swarm.kernels.sense import sense_all
+from swarm.params import WorldParams
+from swarm.state import Obstacles, Pucks, Robots
+
+STAGES = ("sense", "decide", "track", "move", "grip")
+
+# status codes returned by the loop (status[0]); details in status[1:]
+STATUS_OK = 0
+STATUS_GOAL = 1        # status[1] = robot that reached the goal
+STATUS_FAULT = 2       # status[1] = robot, status[2] = fault code, status[3] = step
+
+FAULT_NONFINITE = 1
+FAULT_MODE = 2
+FAULT_GRIP = 3
+FAULT_SPEED = 4
+FAULT_OMEGA = 5
+FAULT_RAISED = 6       # Python driver only: decide raised an exception
+FAULT_MESSAGES = {
+    FAULT_NONFINITE: "returned a non-finite command",
+    FAULT_MODE: "returned a mode that is neither MODE_HEADING (0) nor MODE_VELOCITY (1)",
+    FAULT_GRIP: "returned a grip command that is not GRIP_KEEP (0), GRIP_PICK (1) or GRIP_DROP (2)",
+    FAULT_SPEED: "returned a speed outside the valid range",
+    FAULT_OMEGA: "returned an angular velocity outside [-omega_max, omega_max]",
+    FAULT_RAISED: "raised an exception",
+}
+
+_TOL = 1.0 + 1e-9
+
+
+class Scratch(NamedTuple):
+    """Per-run buffers the loop writes; allocated once by ``swarm.run``."""
+
+    obs: np.ndarray          # (n, OBS_SIZE)
+    cmd: np.ndarray          # (n, CMD_SIZE)
+    sector_geom: np.ndarray  # (5, 6) relative sector vectors
+    sector_edges: np.ndarray  # (B, 2) distinct relative sector edges
+    sector_lookup: np.ndarray  # (B + 1,) int64 edge count -> sector
+    ws: np.ndarray           # (5, 6) sector vectors of the current robot
+    cand: np.ndarray         # (n,) int64 candidate robots of a move
+    events: np.ndarray       # (N_EVENTS,) int64 cumulative counters
+    status: np.ndarray       # (4,) int64
+
+
+@njit(cache=True, _nrt=False)
+def check_command(out, v_max, omega_max):
+    """Fault code of a command (0 if valid)."""
+    for k in range(out.shape[0]):
+        if not math.isfinite(out[k]):
+            return FAULT_NONFINITE
+    m = out[CMD_MODE]
+    if m != MODE_HEADING and m != MODE_VELOCITY:
+        return FAULT_MODE
+    g = out[CMD_GRIP]
+    if g != GRIP_KEEP and g != GRIP_PICK and g != GRIP_DROP:
+        return FAULT_GRIP
+    if m == MODE_HEADING:
+        if out[CMD_SPEED] < 0.0 or out[CMD_SPEED] > v_max * _TOL:
+            return FAULT_SPEED
+    else:
+        if abs(out[CMD_V]) > v_max * _TOL:
+            return FAULT_SPEED
+        if abs(out[CMD_OMEGA]) > omega_max * _TOL:
+            return FAULT_OMEGA
+    return 0
+
+
+@njit(cache=True, _nrt=False)
+def track_all(wp, robots, cmd):
+    """The 'track' stage: commands to applied (v, omega), clipped to the limits.
+
+    MODE_HEADING tracks a reference posture moving at v_r along the commanded
+    heading (Kanayama 1990, omega_r = 0). The reference is re-anchored at the
+    robot when the commanded heading changes or when it leads by more than
+    ``max_lead`` (the robot was blocked), then advances by v_r dt.
+    """
+    xy = robots.xy
+    cs = robots.cs
+    ref_xy = robots.ref_xy
+    ref_theta = robots.ref_theta
+    ref_valid = robots.ref_valid
+    rv = robots.v
+    romega = robots.omega
+    for i in range(xy.shape[0]):
+        x = xy[i, 0]
+        y = xy[i, 1]
+        if cmd[i, CMD_MODE] == MODE_VELOCITY:
+            v = cmd[i, CMD_V]
+            w = cmd[i, CMD_OMEGA]
+            ref_valid[i] = 0
+        else:
+            th_d = cmd[i, CMD_HEADING]
+            v_r = cmd[i, CMD_SPEED]
+            lead = math.hypot(ref_xy[i, 0] - x, ref_xy[i, 1] - y)
+            if ref_valid[i] == 0 or ref_theta[i] != th_d or lead > wp.max_lead:
+                ref_xy[i, 0] = x
+                ref_xy[i, 1] = y
+                ref_theta[i] = th_d
+                ref_valid[i] = 1
+            cr = math.cos(th_d)
+            sr = math.sin(th_d)
+            v, w = kanayama_cs(x, y, cs[i, 0], cs[i, 1], ref_xy[i, 0], ref_xy[i, 1], cr, sr,
+                               v_r, 0.0, wp.k_x, wp.k_y, wp.k_theta)
+            ref_xy[i, 0] += v_r * wp.dt * cr
+            ref_xy[i, 1] += v_r * wp.dt * sr
+        rv[i] = clip(v, -wp.v_max, wp.v_max)
+        romega[i] = clip(w, -wp.omega_max, wp.omega_max)
+
+
+@njit(cache=True, _nrt=False)
+def move_all(wp, robots, obst, rgrid, cand, events, status):
+    """The 'move' stage: exact arcs, clipped before any overlap; path statistics."""
+    R = wp.robot_radius
+    reach = 2.0 * R + 2.0 * wp.v_max * wp.dt
+    xy = robots.xy
+    theta = robots.theta
+    cs = robots.cs
+    rv = robots.v
+    romega = robots.omega
+    rblocked = robots.blocked
+    path_length = robots.path_length
+    min_clearance = robots.min_clearance
+    circles = obst.circles
+    rects = obst.rects
+    start = rgrid.start
+    items = rgrid.items
+    nx = rgrid.shape[0]
+    ny = rgrid.shape[1]
+    cell = rgrid.cell[0]
+    for i in range(xy.shape[0]):
+        x = xy[i, 0]
+        y = xy[i, 1]
+        n_cand = 0
+        cx0, cx1, cy0, cy1 = cell_range(x, y, reach, cell, nx, ny)
+        for cy in range(cy0, cy1 + 1):
+            for cx in range(cx0, cx1 + 1):
+                c = cy * nx + cx
+                for a in range(start[c], start[c + 1]):
+                    cand[n_cand] = items[a]
+                    n_cand += 1
+        x1, y1, th1, frac = clip_move(i, x, y, theta[i], cs[i, 0], cs[i, 1], rv[i], romega[i],
+                                      wp.dt, R, wp.width, wp.height, circles, rects, xy, cand,
+                                      n_cand)
+        blocked = 1 if frac < 1.0 else 0
+        rblocked[i] = blocked
+        events[EVENT_CLIPPED] += blocked
+        path_length[i] += math.hypot(x1 - x, y1 - y)
+        xy[i, 0] = x1
+        xy[i, 1] = y1
+        theta[i] = th1
+        cs[i, 0] = math.cos(th1)
+        cs[i, 1] = math.sin(th1)
+        clear = static_clearance(x1, y1, wp.width, wp.height, circles, rects) - R
+        if clear < min_clearance[i]:
+            min_clearance[i] = clear
+        if wp.has_goal != 0.0 and status[0] == STATUS_OK and \
+                math.hypot(x1 - wp.goal_x, y1 - wp.goal_y) <= wp.goal_radius:
+            status[0] = STATUS_GOAL
+            status[1] = i
+
+
+@njit(cache=True, _nrt=False)
+def build_robot_grid(robots, rgrid, mask_ones):
+    csr_build(rgrid.start, rgrid.items, rgrid.cell_of, rgrid.fill, rgrid.shape, rgrid.cell,
+              robots.xy, mask_ones)
+
+
+def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rgrid, scratch,
+                memory, cparams, mask_ones):
+    """Run up to n_steps steps of the pipeline; returns the steps done.
+
+    The one definition of the step: compiled by ``compiled_advance`` for
+    compiled controllers, run as Python by ``python_advance``.
+    """
+    obs = scratch.obs
+    cmd = scratch.cmd
+    status = scratch.status
+    n = robots.xy.shape[0]
+    done = 0
+    for s in range(n_steps):
+        step = step0 + s
+        build_robot_grid(robots, rgrid, mask_ones)
+        sense_all(step, wp, scratch.sector_geom, scratch.sector_edges, scratch.sector_lookup,
+                  robots, pucks, obst, pgrid, rgrid, obs, scratch.ws)
+        for i in range(n):
+            decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])
+            f = check_command(cmd[i], wp.v_max, wp.omega_max)
+            if f != 0:
+                status[0] = STATUS_FAULT
+                status[1] = i
+                status[2] = f
+                status[3] = step
+                return done
+        track_all(wp, robots, cmd)
+        move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
+        grip_all(wp, robots, pucks, pgrid, cmd, scratch.events)
+        done += 1
+        if status[0] != STATUS_OK:
+            return done
+    return done
+
+
+def _loop_signature(wp: WorldParams, robots: Robots, pucks: Pucks, obst: Obstacles,
+                    pgrid: PuckGrid, rgrid: CsrGrid, scratch: Scratch) -> types.Signature:
+    ty = numba.typeof
+    return types.int64(types.FunctionType(DECIDE_SIG), types.int64, types.int64, types.int64,
+                       ty(wp), ty(robots), ty(pucks), ty(obst), ty(pgrid), ty(rgrid),
+                       ty(scratch), types.float64[:, ::1], types.float64[::1],
+                       types.int64[::1])
+
+
+_compiled: dict = {}
+
+
+def compiled_advance(wp, robots, pucks, obst, pgrid, rgrid, scratch):
+    """The machine-code loop for these argument types (compiled once, cached on disk)."""
+    sig = _loop_signature(wp, robots, pucks, obst, pgrid, rgrid, scratch)
+    fn = _compiled.get(sig)
+    if fn is None:
+        fn = njit(sig, cache=True, _nrt=False)(_advance_py)
+        _compiled[sig] = fn
+    return fn
+
+
+def python_advance(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rgrid,
+                   scratch, memory, cparams, mask_ones):
+    """The same pipeline driven from Python (for Python controllers): same kernels, order.
+
+    Returns (steps done, exception raised by ``decide`` or None). A raising
+    ``decide`` ends the loop with ``FAULT_RAISED``.
+    """
+    raised: list = []
+
+    def guarded(obs, mem, p, sd, robot, step, out):
+        try:
+            decide(obs, mem, p, sd, robot, step, out)
+        except Exception as exc:  # noqa: BLE001 - reported as a fault with context
+            raised.append(exc)
+            out[:] = np.nan
+
+    done = _advance_py(guarded, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rgrid,
+                       scratch, memory, cparams, mask_ones)
+    if raised:
+        scratch.status[2] = FAULT_RAISED
+        return done, raised[0]
+    return done, None
