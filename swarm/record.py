@@ -20,7 +20,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 ARRAY_FIELDS = ("time_s", "n_clusters", "largest", "n_held", "robot_xy", "robot_theta",
-                "puck_xy", "puck_level", "puck_holder", "puck_cluster")
+                "robot_holding", "puck_xy", "puck_level", "puck_holder", "puck_cluster")
 
 
 class Cluster(NamedTuple):
@@ -37,6 +37,7 @@ class Records:
     n_held: np.ndarray        # (k,) int64
     robot_xy: np.ndarray      # (k, n, 2) m
     robot_theta: np.ndarray   # (k, n) rad
+    robot_holding: np.ndarray  # (k, n) int64 pucks held by each robot
     puck_xy: np.ndarray       # (k, p, 2) m
     puck_level: np.ndarray    # (k, p) int64
     puck_holder: np.ndarray   # (k, p) int64

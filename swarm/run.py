@@ -20,8 +20,8 @@ from controllers import registry
 from controllers.api import CMD_SIZE, OBS_SIZE, SECTOR_CENTRES, params_to_array
 from swarm.kernels.clusters import label_clusters
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
-from swarm.kernels.grip import N_EVENTS
-from swarm.kernels.sense import sector_boundaries, sector_geometry
+from swarm.kernels.grip import N_EVENTS, grip_all
+from swarm.kernels.sense import sector_boundaries, sector_geometry, sense_all
 from swarm.params import WorldParams, steps_per, world_params
 from swarm.record import RecordBuffer, RunResult
 from swarm.scenario import Scenario
@@ -31,8 +31,11 @@ from swarm.step import (
     STATUS_FAULT,
     STATUS_GOAL,
     Scratch,
+    build_robot_grid,
     compiled_advance,
+    move_all,
     python_advance,
+    track_all,
 )
 
 
@@ -93,6 +96,25 @@ class World:
         self.sizes = np.zeros(p, np.int64)
         self.centroids = np.zeros((p, 2))
 
+    def sense(self, step: int = 0) -> np.ndarray:
+        """The observation rows every robot would get now (a copy), for inspection."""
+        sc = self.scratch
+        build_robot_grid(self.robots, self.rgrid, self.mask_ones)
+        sense_all(step, self.wp, sc.sector_geom, sc.sector_edges, sc.sector_lookup, self.robots,
+                  self.pucks, self.obst, self.pgrid, self.rgrid, sc.obs, sc.ws)
+        return sc.obs.copy()
+
+    def act(self, cmd: np.ndarray) -> None:
+        """Apply commands ``(n, CMD_SIZE)`` for one step: track, move, grip (no decide)."""
+        sc = self.scratch
+        sc.cmd[:] = cmd
+        build_robot_grid(self.robots, self.rgrid, self.mask_ones)
+        track_all(self.wp, self.robots, sc.cmd)
+        move_all(self.wp, self.robots, self.obst, self.rgrid, sc.cand, sc.events, sc.status)
+        grip_all(self.wp, self.robots, self.pucks, self.pgrid, sc.cmd, sc.events)
+        if self.pgrid.shape[2] != 0:
+            self.rebuild_puck_grid()
+
     def rebuild_puck_grid(self) -> None:
         """Rebuild the puck grid, doubling its capacity until nothing overflows."""
         while True:
@@ -117,6 +139,7 @@ class World:
         largest = int(self.sizes[:n_clusters].max()) if n_clusters else 0
         buf.append(time_s=step * self.wp.dt, n_clusters=n_clusters, largest=largest,
                    n_held=n_held, robot_xy=self.robots.xy, robot_theta=self.robots.theta,
+                   robot_holding=self.robots.holding,
                    puck_xy=self.pucks.xy, puck_level=self.pucks.level,
                    puck_holder=self.pucks.holder, puck_cluster=self.labels)
         return n_clusters, n_held

@@ -1,0 +1,129 @@
+"""Engine speed: robot-steps per second, full canonical run, cached start-up.
+
+    python benchmarks/bench_engine.py --out benchmarks/bench_engine.json
+
+- Canonical scenario (2 robots, 49 pucks, random_walk): robot-steps/s as the
+  median of ``--repeats`` full 8-hour runs after compilation, measured in CPU
+  time of this thread (the machine is shared; wall time is reported too).
+  Target (issue 2): >= 2,000,000 robot-steps/s on one core.
+- The same density with 10, 100 and 1000 robots (arena and pucks scaled),
+  for a fixed number of steps.
+- Start-up: a fresh process that imports swarm and starts simulating from the
+  numba cache (target: within 3 s), and the cold compile time of the loop.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import swarm
+
+
+def machine() -> dict:
+    import numba
+    import numpy
+
+    info = {"python": platform.python_version(), "platform": platform.platform(),
+            "processor": platform.processor(), "cpus": os.cpu_count(),
+            "numpy": numpy.__version__, "numba": numba.__version__}
+    try:
+        info["load_average"] = os.getloadavg()
+    except OSError:
+        pass
+    try:
+        with open("/proc/cpuinfo") as fh:
+            info["cpu_model"] = next(line.split(":", 1)[1].strip() for line in fh
+                                     if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return info
+
+
+def timed_run(scenario: swarm.Scenario, controller: str, seed: int) -> tuple[float, float, int]:
+    """(cpu seconds, wall seconds, robot-steps) of one run."""
+    c0, w0 = time.thread_time(), time.perf_counter()
+    res = swarm.run(scenario, controller, seed=seed)
+    return time.thread_time() - c0, time.perf_counter() - w0, res.n_steps * scenario.robots.count
+
+
+def rate(scenario: swarm.Scenario, controller: str, repeats: int) -> dict:
+    swarm.run(swarm.apply_overrides(scenario, ["time.limit_s=1"]), controller, seed=0)  # compile
+    rows = [timed_run(scenario, controller, seed) for seed in range(1, repeats + 1)]
+    cpu = statistics.median(r[0] for r in rows)
+    wall = statistics.median(r[1] for r in rows)
+    steps = statistics.median(r[2] for r in rows)
+    return {"robots": scenario.robots.count, "pucks": len(swarm.World(scenario, 0).pucks.holder),
+            "robot_steps": steps, "median_cpu_s": cpu, "median_wall_s": wall,
+            "robot_steps_per_s_cpu": steps / cpu, "robot_steps_per_s_wall": steps / wall,
+            "repeats": repeats}
+
+
+def startup(controller: str) -> dict:
+    """Seconds from a new interpreter to the end of a one-record run (numba cache warm)."""
+    code = ("import time; t0 = time.perf_counter(); import swarm; "
+            "s = swarm.apply_overrides(swarm.Scenario(), ['time.limit_s=1']); "
+            f"swarm.run(s, {controller!r}, seed=0); print(time.perf_counter() - t0)")
+    times = []
+    for _ in range(3):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             check=True)
+        times.append(float(out.stdout.strip().splitlines()[-1]))
+    return {"median_s": statistics.median(times), "all_s": times}
+
+
+def cold_compile(controller: str) -> float:
+    """Seconds to import and run once with an empty numba cache (a fresh cache dir)."""
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=d)
+        code = ("import time; t0 = time.perf_counter(); import swarm; "
+                "s = swarm.apply_overrides(swarm.Scenario(), ['time.limit_s=1']); "
+                f"swarm.run(s, {controller!r}, seed=0); print(time.perf_counter() - t0)")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             check=True, env=env)
+        return float(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=Path, default=Path("benchmarks/bench_engine.json"))
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--controller", default="random_walk")
+    ap.add_argument("--quick", action="store_true", help="short runs (smoke test)")
+    args = ap.parse_args(argv)
+
+    canonical = swarm.canonical_scenario()
+    if args.quick:
+        canonical = swarm.apply_overrides(canonical, ["time.limit_s=60"])
+    report: dict = {"machine": machine(), "controller": args.controller,
+                    "command": " ".join(["python"] + sys.argv)}
+    report["canonical"] = rate(canonical, args.controller, 1 if args.quick else args.repeats)
+    report["canonical"]["target_robot_steps_per_s"] = 2_000_000
+    report["canonical_full_run_wall_s"] = report["canonical"]["median_wall_s"]
+    report["density"] = []
+    for n in (10, 100, 1000):
+        steps = 60 if args.quick else max(100, 2_000_000 // n)
+        s = swarm.apply_overrides(swarm.constant_density_scenario(n, canonical),
+                                  [f"time.limit_s={steps * canonical.time.dt!r}",
+                                   "time.record_every_s=1e9"])
+        report["density"].append(rate(s, args.controller, 1 if args.quick else 3))
+    report["startup_cached"] = startup(args.controller)
+    report["startup_cached"]["target_s"] = 3.0
+    if not args.quick:
+        report["cold_compile_s"] = cold_compile(args.controller)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(report, indent=2) + "\n")
+    print(json.dumps(report, indent=2))
+    return report
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,50 @@
+"""Naive twins of the fast kernels: obvious O(n^2) or trigonometric versions.
+
+They share no code with ``swarm.kernels``; the fast kernels must match them
+exactly on small worlds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+SECTOR_CENTRES_DEG = (72.0, 36.0, 0.0, -36.0, -72.0)
+
+
+def clusters_bfs(xy: np.ndarray, holder: np.ndarray, dist: float) -> np.ndarray:
+    """Labels by breadth-first search over all pairs; clusters numbered by lowest index."""
+    p = len(xy)
+    labels = np.full(p, -1)
+    n = 0
+    for start in range(p):
+        if holder[start] >= 0 or labels[start] >= 0:
+            continue
+        labels[start] = n
+        queue = deque([start])
+        while queue:
+            a = queue.popleft()
+            for b in range(p):
+                if holder[b] < 0 and labels[b] < 0 and math.dist(xy[a], xy[b]) <= dist:
+                    labels[b] = n
+                    queue.append(b)
+        n += 1
+    return labels
+
+
+def sector_counts_atan2(x: float, y: float, theta: float, xy: np.ndarray, holder: np.ndarray,
+                        half_deg: float = 18.0) -> np.ndarray:
+    """Floor pucks per sector from bearings: sector k holds bearings in (c_k - h, c_k + h]."""
+    counts = np.zeros(5)
+    for (px, py), h in zip(xy, holder, strict=True):
+        if h >= 0 or (px == x and py == y):  # held, or under the robot's centre: no bearing
+            continue
+        b = math.degrees(math.atan2(py - y, px - x) - theta)
+        b = (b + 180.0) % 360.0 - 180.0
+        for k, c in enumerate(SECTOR_CENTRES_DEG):
+            if c - half_deg < b <= c + half_deg:
+                counts[k] += 1
+                break
+    return counts

@@ -1,0 +1,59 @@
+"""Invariants that hold at every step of many random runs."""
+
+import numpy as np
+import pytest
+
+import swarm
+
+EPS = 1e-9
+
+
+def scenarios():
+    yield swarm.Scenario()
+    yield swarm.apply_overrides(swarm.Scenario(), ["robots.count=6", "pucks.layout='random'",
+                                                   "pucks.count=80"])
+    yield swarm.apply_overrides(swarm.Scenario(), ["robots.count=4", "gripper.mode='beckers'"])
+    yield swarm.scenario.build_scenario({
+        "robots": {"count": 3},
+        "obstacles": [{"kind": "circle", "x": 0.4, "y": 0.4, "radius": 0.1},
+                      {"kind": "rect", "x": 1.1, "y": 1.0, "width": 0.3, "height": 0.05,
+                       "angle_deg": 30.0}],
+        "pucks": {"layout": "random", "count": 40},
+    })
+
+
+@pytest.mark.parametrize("scenario", list(scenarios()), ids=lambda s: f"{s.robots.count}r")
+@pytest.mark.parametrize("seed", range(6))
+def test_every_step_keeps_the_world_consistent(scenario, seed):
+    s = swarm.apply_overrides(scenario, ["time.limit_s=120", "time.record_every_s=0.1"])
+    res = swarm.run(s, "random_walk", seed=seed)
+    rec = res.records
+    R = s.robots.radius
+    W, H = s.arena.width, s.arena.height
+    cap = s.gripper.beckers_threshold - 1 if s.gripper.mode == "beckers" else 1
+    obst = swarm.state.make_obstacles(s)
+    from swarm.kernels.collide import obstacle_clearance
+    n_pucks = rec.puck_xy.shape[1]
+    for k in range(len(rec)):
+        xy = rec.robot_xy[k]
+        # inside the arena, off the walls
+        assert (xy >= R - EPS).all() and (xy[:, 0] <= W - R + EPS).all() \
+            and (xy[:, 1] <= H - R + EPS).all()
+        # no robot-robot overlap
+        d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+        np.fill_diagonal(d, np.inf)
+        assert d.min() >= 2 * R - EPS
+        # no robot inside a static obstacle
+        for x, y in xy:
+            assert obstacle_clearance(x, y, obst.circles, obst.rects) >= R - EPS
+        # pucks conserved and inside the arena; each held by one robot, within capacity
+        assert rec.puck_xy[k].shape == (n_pucks, 2)
+        holders = rec.puck_holder[k]
+        counts = np.bincount(holders[holders >= 0], minlength=s.robots.count)
+        assert counts.tolist() == rec.robot_holding[k].tolist()  # both sides agree
+        assert counts.max(initial=0) <= cap
+        assert rec.n_held[k] == (holders >= 0).sum()
+        # a held puck is in no cluster, every floor puck in exactly one
+        assert ((holders >= 0) == (rec.puck_cluster[k] < 0)).all()
+        floor = rec.puck_xy[k][holders < 0]
+        assert (floor >= 0).all() and (floor[:, 0] <= W).all() and (floor[:, 1] <= H).all()
