@@ -28,6 +28,7 @@ from controllers.api import (
     OBS_DT,
     OBS_OMEGA_MAX,
     OBS_THETA,
+    SECTOR_CENTRES,
 )
 from swarm.kernels.kinematics import clip, wrap_angle
 
@@ -40,6 +41,9 @@ MOTION_MEMORY = 4
 PHASE_CRUISE = 0.0
 PHASE_BACKOFF = 1.0
 PHASE_TURN = 2.0
+
+#: Angle between neighbouring sector centres (rad), 36 deg (SPEC §1); a layout constant.
+SECTOR_STEP = SECTOR_CENTRES[1] - SECTOR_CENTRES[2]
 
 
 @njit(cache=True, _nrt=False)
@@ -116,3 +120,101 @@ def steps_of(seconds: float, dt: float) -> int:
 
 def deg(x: float) -> float:
     return math.radians(x)
+
+
+@njit(cache=True, _nrt=False)
+def any_obstacle(obs_ir0, obs_ir1, obs_ir2, obs_ir3, obs_ir4):
+    return obs_ir0 + obs_ir1 + obs_ir2 + obs_ir3 + obs_ir4 > 0.0
+
+
+@njit(cache=True, _nrt=False)
+def drop_back_off(memory, theta, dt, u_angle, u_sign, backoff_s, turn_min, turn_max):
+    """Rule 'put down, back off, turn by a random angle' (SPEC §2.1), shared by
+    every controller: reverse for ``backoff_s`` then turn by an angle uniform in
+    [turn_min, turn_max] rad to a random side (draws u_angle, u_sign)."""
+    s = 1.0 if u_sign < 0.5 else -1.0
+    turn = turn_min + (turn_max - turn_min) * u_angle
+    start_backoff(memory, max(0, round(backoff_s / dt)), theta + s * turn)
+
+
+@njit(cache=True, _nrt=False)
+def sector_by_preference(k):
+    """The k-th sector in the tie-break order S3, S2, S4, S1, S5 (0-based indices):
+    among equal readings the one closest to straight ahead wins, left before right."""
+    if k == 0:
+        return 2
+    if k == 1:
+        return 1
+    if k == 2:
+        return 3
+    if k == 3:
+        return 0
+    return 4
+
+
+@njit(cache=True, _nrt=False)
+def sector_of_max(obs, first):
+    """Sector (0..4) of the largest of obs[first:first + 5]; -1 when all are zero.
+    Ties go to the sector closest to straight ahead (``sector_by_preference``)."""
+    best = -1
+    best_v = 0.0
+    for k in range(5):
+        s = sector_by_preference(k)
+        v = obs[first + s]
+        if v > best_v:
+            best = s
+            best_v = v
+    return best
+
+
+@njit(cache=True, _nrt=False)
+def sector_of_min_nonzero(obs, first):
+    """Sector (0..4) of the smallest non-zero of obs[first:first + 5]; -1 when all
+    are zero. Ties as in ``sector_of_max``."""
+    best = -1
+    best_v = math.inf
+    for k in range(5):
+        s = sector_by_preference(k)
+        v = obs[first + s]
+        if v > 0.0 and v < best_v:
+            best = s
+            best_v = v
+    return best
+
+
+@njit(cache=True, _nrt=False)
+def sector_centre(s, sector_step):
+    """Centre bearing (rad, relative to the heading) of sector s (0 = S1, leftmost):
+    +2, +1, 0, -1, -2 sector steps (SPEC §1: 36 deg)."""
+    return (2 - s) * sector_step
+
+
+@njit(cache=True, _nrt=False)
+def sector_of_bearing(bearing, sector_step):
+    """Sector (0..4) whose centre is closest to a relative bearing (rad); bearings
+    beyond the outer sectors map to S1 (left) or S5 (right)."""
+    k = round(bearing / sector_step)
+    if k > 2:
+        k = 2
+    if k < -2:
+        k = -2
+    return int(2 - k)
+
+
+def validate_rule_params(controller: str, p) -> None:  # noqa: ANN001
+    """Range checks of the rule parameters random_walk and concentration share."""
+    checks = [
+        ("cruise_speed", p.cruise_speed > 0, "> 0 (m/s; at most the robot's v_max)"),
+        ("wander_period_s", p.wander_period_s > 0, "> 0 s"),
+        ("wander_max_deg", 0 <= p.wander_max_deg <= 180, "in [0, 180] deg"),
+        ("avoid_min_deg", 0 <= p.avoid_min_deg <= p.avoid_max_deg <= 180,
+         "0 <= avoid_min_deg <= avoid_max_deg <= 180 deg"),
+        ("backoff_s", p.backoff_s >= 0, ">= 0 s"),
+        ("backoff_speed", p.backoff_speed >= 0, ">= 0 m/s (at most v_max)"),
+        ("drop_turn_min_deg", 0 <= p.drop_turn_min_deg <= p.drop_turn_max_deg <= 180,
+         "0 <= drop_turn_min_deg <= drop_turn_max_deg <= 180 deg"),
+        ("turn_tol_deg", 0 < p.turn_tol_deg <= 45, "in (0, 45] deg"),
+    ]
+    for name, ok, rng_text in checks:
+        if not ok:
+            raise ValueError(f"{controller}.{name} = {getattr(p, name)!r}: must be {rng_text}")

@@ -123,7 +123,7 @@ def decide(obs, memory, params, seed, robot, step, out):
         u = 2.0 * rng.uniform(seed, STREAM, robot, step, 4) - 1.0
         mo.cruise(memory, memory[mo.MEM_TARGET] + u * params[_WANDER_MAX] * _D2R)
         memory[MEM_NEXT_WANDER] = step + max(1, round(params[_WANDER_PERIOD] / dt))
-    if grip == GRIP_KEEP and obs[OBS_HOLDING] == 0.0 and memory[mo.MEM_PHASE] != mo.PHASE_BACKOFF:
+    if grip == GRIP_KEEP and obs[OBS_HOLDING] == 0.0 and memory[mo.MEM_PHASE] == mo.PHASE_CRUISE:
         grip = GRIP_PICK  # rule 2 (not while backing away from a puck just put down)
     mo.act(memory, obs, params[_CRUISE], params[_BACKOFF_SPEED], params[_TURN_TOL] * _D2R, out)
     mo.keep_grip(out, grip)

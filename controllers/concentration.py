@@ -1,0 +1,151 @@
+"""concentration: random_walk's rules plus steering by the puck-concentration detectors (SPEC §2.2).
+
+Rules, highest priority first [seed: Tsankova et al. 2005, as quoted in the
+chapter; SPEC §2.2]:
+
+1. an obstacle in a sector -> turn away by a random angle (as random_walk);
+2. empty gripper and a puck in it -> scoop (``GRIP_PICK`` whenever empty; the
+   world scoops only a puck that fits the U);
+3. holding and a puck ahead -> put it down, back off, turn by a random angle;
+4. otherwise steer by the detectors: holding -> head for the sector of maximum
+   C_i (drop where pucks are dense), empty -> head for the sector of minimum
+   non-zero C_i (pick up where they are sparse). The commanded heading is the
+   chosen sector's centre, fixed as a world heading when chosen and kept for
+   ``steer_period_s`` before the detectors are read again (re-reading every
+   step makes the robot chase the sector boundaries round in circles: turning
+   toward the sparsest sector brings a sparser one in at the edge). Equal
+   readings go to the sector closest to straight ahead (S3, S2, S4, S1, S5).
+5. no puck in any sector (all C_i = 0) -> random_walk's rule 4 (straight, a
+   random heading change every ``wander_period_s``).
+
+Memory: the shared motion phase machine (``controllers._motion``) and the step
+of the next random heading change.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from controllers import _motion as mo
+from controllers.api import (
+    DECIDE_SIG,
+    GRIP_DROP,
+    GRIP_KEEP,
+    GRIP_PICK,
+    OBS_CONC,
+    OBS_DT,
+    OBS_GRIP_EVENT,
+    OBS_HOLDING,
+    OBS_IR,
+    OBS_PUCK_AHEAD,
+    OBS_THETA,
+    Controller,
+    field_index,
+)
+from swarm.kernels import rng
+
+STREAM = rng.STREAM_CONTROLLER + 2
+
+
+class Params(NamedTuple):
+    cruise_speed: float = 0.1          # m/s, reference speed when going straight [default]
+    wander_period_s: float = 5.0       # s between random heading changes, no puck seen [default]
+    wander_max_deg: float = 45.0       # deg, max random heading change [default]
+    avoid_min_deg: float = 60.0        # deg, turn-away angle range from an obstacle [default]
+    avoid_max_deg: float = 150.0       # deg [default]
+    backoff_s: float = 1.0             # s of reversing after a drop [default]
+    backoff_speed: float = 0.05        # m/s [default]
+    drop_turn_min_deg: float = 90.0    # deg, random turn after backing off [default]
+    drop_turn_max_deg: float = 180.0   # deg [default]
+    turn_tol_deg: float = 1.0          # deg, an on-the-spot turn ends within this [default]
+    steer_period_s: float = 3.0        # s a chosen sector heading is kept [default]
+
+
+_CRUISE = field_index(Params, "cruise_speed")
+_WANDER_PERIOD = field_index(Params, "wander_period_s")
+_WANDER_MAX = field_index(Params, "wander_max_deg")
+_AVOID_MIN = field_index(Params, "avoid_min_deg")
+_AVOID_MAX = field_index(Params, "avoid_max_deg")
+_BACKOFF_S = field_index(Params, "backoff_s")
+_BACKOFF_SPEED = field_index(Params, "backoff_speed")
+_DROP_MIN = field_index(Params, "drop_turn_min_deg")
+_DROP_MAX = field_index(Params, "drop_turn_max_deg")
+_TURN_TOL = field_index(Params, "turn_tol_deg")
+_STEER_PERIOD = field_index(Params, "steer_period_s")
+
+MEM_NEXT_WANDER = mo.MOTION_MEMORY     # step of the next random heading change
+MEM_NEXT_STEER = mo.MOTION_MEMORY + 1  # step from which the detectors are read again
+N_MEMORY = mo.MOTION_MEMORY + 2
+_D2R = math.pi / 180.0
+_SECTOR_STEP = mo.SECTOR_STEP
+
+
+def validate(p: Params) -> None:
+    mo.validate_rule_params("concentration", p)
+    if not p.steer_period_s > 0:
+        raise ValueError(f"concentration.steer_period_s = {p.steer_period_s!r}: must be > 0 s")
+
+
+def init_memory(params: Params, n_robots: int) -> np.ndarray:
+    m = np.zeros((n_robots, N_MEMORY))
+    m[:, mo.MEM_TARGET] = np.nan  # first step adopts the current heading
+    return m
+
+
+@njit(DECIDE_SIG, cache=True, _nrt=False)
+def decide(obs, memory, params, seed, robot, step, out):
+    theta = obs[OBS_THETA]
+    dt = obs[OBS_DT]
+    if math.isnan(memory[mo.MEM_TARGET]):
+        mo.cruise(memory, theta)
+        memory[MEM_NEXT_WANDER] = step + max(1, round(params[_WANDER_PERIOD] / dt))
+    ir = obs[OBS_IR:OBS_IR + 5]
+    obstacle = ir[0] + ir[1] + ir[2] + ir[3] + ir[4] > 0.0
+    holding = obs[OBS_HOLDING] > 0.0
+    grip = GRIP_KEEP
+    if obs[OBS_GRIP_EVENT] > 0.0 or (holding and obs[OBS_PUCK_AHEAD] > 0.0):
+        # rule 3 (and Beckers' release): put down, back off, random turn
+        grip = GRIP_DROP
+        memory[MEM_NEXT_STEER] = 0.0  # read the detectors again after the turn
+        mo.drop_back_off(memory, theta, dt, rng.uniform(seed, STREAM, robot, step, 0),
+                         rng.uniform(seed, STREAM, robot, step, 1), params[_BACKOFF_S],
+                         params[_DROP_MIN] * _D2R, params[_DROP_MAX] * _D2R)
+    elif obstacle and memory[mo.MEM_PHASE] == mo.PHASE_CRUISE:
+        # rule 1: turn away by a random angle
+        target = mo.turn_away_target(theta, ir, rng.uniform(seed, STREAM, robot, step, 2),
+                                     rng.uniform(seed, STREAM, robot, step, 3),
+                                     params[_AVOID_MIN] * _D2R, params[_AVOID_MAX] * _D2R)
+        mo.start_turn(memory, target)
+    elif memory[mo.MEM_PHASE] == mo.PHASE_CRUISE and step >= memory[MEM_NEXT_STEER]:
+        if holding:
+            s = mo.sector_of_max(obs, OBS_CONC)
+        else:
+            s = mo.sector_of_min_nonzero(obs, OBS_CONC)
+        if s >= 0:
+            # rule 4: head for the chosen sector
+            mo.cruise(memory, theta + mo.sector_centre(s, _SECTOR_STEP))
+            memory[MEM_NEXT_STEER] = step + max(1, round(params[_STEER_PERIOD] / dt))
+            memory[MEM_NEXT_WANDER] = step + max(1, round(params[_WANDER_PERIOD] / dt))
+        elif step >= memory[MEM_NEXT_WANDER]:
+            # rule 5: nothing seen, random heading change every few seconds
+            u = 2.0 * rng.uniform(seed, STREAM, robot, step, 4) - 1.0
+            mo.cruise(memory, memory[mo.MEM_TARGET] + u * params[_WANDER_MAX] * _D2R)
+            memory[MEM_NEXT_WANDER] = step + max(1, round(params[_WANDER_PERIOD] / dt))
+    if grip == GRIP_KEEP and not holding and memory[mo.MEM_PHASE] == mo.PHASE_CRUISE:
+        grip = GRIP_PICK  # rule 2 (not while backing away from a puck just put down)
+    mo.act(memory, obs, params[_CRUISE], params[_BACKOFF_SPEED], params[_TURN_TOL] * _D2R, out)
+    mo.keep_grip(out, grip)
+
+
+CONTROLLER = Controller(
+    name="concentration",
+    description="random_walk's rules plus steering to min/max puck concentration (SPEC 2.2)",
+    Params=Params,
+    init_memory=init_memory,
+    decide=decide,
+    validate=validate,
+)
