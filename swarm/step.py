@@ -144,8 +144,10 @@ def track_all(wp, robots, cmd):
         else:
             th_d = cmd[i, CMD_HEADING]
             v_r = cmd[i, CMD_SPEED]
-            lead = math.hypot(ref_xy[i, 0] - x, ref_xy[i, 1] - y)
-            if ref_valid[i] == 0 or ref_theta[i] != th_d or lead > wp.max_lead:
+            lx = ref_xy[i, 0] - x
+            ly = ref_xy[i, 1] - y
+            lead2 = lx * lx + ly * ly
+            if ref_valid[i] == 0 or ref_theta[i] != th_d or lead2 > wp.max_lead * wp.max_lead:
                 ref_xy[i, 0] = x
                 ref_xy[i, 1] = y
                 ref_theta[i] = th_d
@@ -197,7 +199,7 @@ def move_all(wp, robots, obst, rgrid, cand, events, status):
         blocked = 1 if frac < 1.0 else 0
         rblocked[i] = blocked
         events[EVENT_CLIPPED] += blocked
-        path_length[i] += math.hypot(x1 - x, y1 - y)
+        path_length[i] += math.sqrt((x1 - x) * (x1 - x) + (y1 - y) * (y1 - y))
         xy[i, 0] = x1
         xy[i, 1] = y1
         theta[i] = th1
@@ -207,7 +209,7 @@ def move_all(wp, robots, obst, rgrid, cand, events, status):
         if clear < min_clearance[i]:
             min_clearance[i] = clear
         if wp.has_goal != 0.0 and status[0] == STATUS_OK and \
-                math.hypot(x1 - wp.goal_x, y1 - wp.goal_y) <= wp.goal_radius:
+                (x1 - wp.goal_x) ** 2 + (y1 - wp.goal_y) ** 2 <= wp.goal_radius ** 2:
             status[0] = STATUS_GOAL
             status[1] = i
 

@@ -114,7 +114,7 @@ def ir_bits(i, x, y, ws, reach, radius, width, height, circles, rects, robot_xy,
                                  ws[k, 4], ws[k, 5], width, height):
                 out[row, OBS_IR + k] = 1.0
     for o in range(circles.shape[0]):
-        if math.hypot(x - circles[o, 0], y - circles[o, 1]) - circles[o, 2] > reach:
+        if math.sqrt((x - circles[o, 0]) ** 2 + (y - circles[o, 1]) ** 2) - circles[o, 2] > reach:
             continue
         for k in range(N_SECTORS):
             if out[row, OBS_IR + k] == 0.0 and sector_hits_disc(
