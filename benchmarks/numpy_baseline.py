@@ -1,0 +1,648 @@
+"""The engine's step written in plain NumPy: the baseline of the scale benchmark.
+
+This is what a careful NumPy programmer would write for the same model
+(SPEC §1, the stage order of ``swarm.step``): every stage is vectorised over
+robots and pucks with whole-array operations, and only the parts whose result
+depends on index order (robots that may touch each other while moving, robots
+that scoop or put down a puck) fall back to a Python loop over just those
+robots. No numba is used for the step itself; the controller's ``decide`` is
+the same compiled function the engine calls, called once per robot from
+Python (the baseline measures the step, not a re-implemented controller).
+
+Stages, per step::
+
+    sense  IR bits (walls, other robots), concentration counts C_i (whole
+           arena), puck ahead, cluster ahead, pose/velocity/time fields
+    decide ctrl.decide(obs[i], memory[i], params, seed, i, step, cmd[i])
+    track  Kanayama law (MODE_HEADING) or (v, omega) as given, clipped
+    move   exact arc; clipped by bisection before any overlap with a wall or
+           a robot (robots in index order against the others' current poses)
+    grip   scoop / put down with stacking / Beckers release; held pucks follow
+
+Scope: walls and robots only (static obstacles raise ``NotImplementedError``).
+The floating-point formulas are the engine's, term for term, so observations
+agree exactly on the worlds of ``tests/benchmarks/test_numpy_baseline.py``.
+
+Cost: O(n_robots * n_pucks) per step for the whole-arena detectors and
+O(n_robots^2) for the neighbour tests (computed in row blocks to bound memory);
+this is the baseline's honest cost, not the engine's.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from controllers.api import (
+    CMD_GRIP,
+    CMD_HEADING,
+    CMD_MODE,
+    CMD_OMEGA,
+    CMD_SPEED,
+    CMD_V,
+    GRIP_DROP,
+    GRIP_KEEP,
+    GRIP_PICK,
+    MODE_HEADING,
+    MODE_VELOCITY,
+    OBS_BLOCKED,
+    OBS_CLUSTER_AHEAD,
+    OBS_CONC,
+    OBS_DT,
+    OBS_GOAL_BEARING,
+    OBS_GOAL_DISTANCE,
+    OBS_GRIP_EVENT,
+    OBS_HAS_GOAL,
+    OBS_HOLDING,
+    OBS_IR,
+    OBS_OMEGA,
+    OBS_OMEGA_MAX,
+    OBS_PUCK_AHEAD,
+    OBS_SECTOR_HALF,
+    OBS_SIZE,
+    OBS_THETA,
+    OBS_TIME,
+    OBS_V,
+    OBS_V_MAX,
+    OBS_X,
+    OBS_Y,
+    SECTOR_CENTRES,
+    params_to_array,
+)
+from swarm.kernels.sense import sector_boundaries, sector_geometry
+from swarm.params import MODE_BECKERS, world_params
+from swarm.scenario import Scenario
+from swarm.state import initial_state
+
+N_SECTORS = 5
+CLIP_ITERS = 16        # bisection halvings, as swarm.kernels.collide.CLIP_ITERS
+OVERLAP_EPS = 1e-12    # m, contact allowed, interpenetration not (as the engine)
+BLOCK_ELEMENTS = 1 << 21  # robot x puck (or robot x robot) elements per block: ~16 MB float64
+_TOL = 1.0 + 1e-9      # command range tolerance, as swarm.step
+
+EVENT_NAMES = ("pickups", "drops", "clipped_moves", "releases")
+
+
+# ---- elementwise geometry (the engine's formulas, vectorised) -----------------
+
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angles wrapped to (-pi, pi]."""
+    a = np.asarray(a, np.float64)
+    inside = (a > -math.pi) & (a <= math.pi)
+    b = a - 2.0 * math.pi * np.floor((a + math.pi) / (2.0 * math.pi))
+    b = np.where(b <= -math.pi, math.pi, b)
+    return np.where(inside, a, b)
+
+
+def arc_displacement(ct, st, v, omega, dt):  # noqa: ANN001, ANN201 - arrays or scalars
+    """(dx, dy) along exact arcs; a series near omega = 0 (as the engine)."""
+    phi = omega * dt
+    small = np.abs(phi) < 1e-6
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(small, dt * (1.0 - phi * phi / 6.0), np.sin(phi) / omega)
+        c = np.where(small, dt * (phi / 2.0 - phi * phi * phi / 24.0),
+                     (1.0 - np.cos(phi)) / omega)
+    return v * (ct * s - st * c), v * (st * s + ct * c)
+
+
+def wall_clearance(x, y, width: float, height: float):  # noqa: ANN001, ANN201
+    return np.minimum(np.minimum(x, width - x), np.minimum(y, height - y))
+
+
+def _in_wedge(dx, dy, lx, ly, hx, hy, mx, my):  # noqa: ANN001, ANN202
+    return (lx * dy - ly * dx >= 0.0) & (hx * dy - hy * dx <= 0.0) & (mx * dx + my * dy >= 0.0)
+
+
+def _seg_point_dist2(ax, ay, bx, by, px, py):  # noqa: ANN001, ANN202
+    ex = bx - ax
+    ey = by - ay
+    L2 = ex * ex + ey * ey
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ((px - ax) * ex + (py - ay) * ey) / L2
+    t = np.where(L2 > 0.0, np.where(t < 0.0, 0.0, np.where(t > 1.0, 1.0, t)), 0.0)
+    qx = ax + t * ex - px
+    qy = ay + t * ey - py
+    return qx * qx + qy * qy
+
+
+def sector_hits_disc(ox, oy, reach, lx, ly, hx, hy, mx, my, cx, cy, cr):  # noqa: ANN001, ANN201
+    """Sector (apex o, radius reach, edges l/h, mid m) and disc (c, cr) share a point."""
+    dx = cx - ox
+    dy = cy - oy
+    d2 = dx * dx + dy * dy
+    inside = d2 <= cr * cr
+    inw = _in_wedge(dx, dy, lx, ly, hx, hy, mx, my)
+    lim = reach + cr
+    r2 = cr * cr
+    seg = (_seg_point_dist2(ox, oy, ox + reach * lx, oy + reach * ly, cx, cy) <= r2) | \
+        (_seg_point_dist2(ox, oy, ox + reach * hx, oy + reach * hy, cx, cy) <= r2)
+    return inside | np.where(inw, d2 <= lim * lim, seg)
+
+
+def _support(ox, oy, reach, lx, ly, hx, hy, mx, my, nx: float, ny: float):  # noqa: ANN001, ANN202
+    """max over the sector of p . n: its extent along the unit vector n."""
+    best = ox * nx + oy * ny
+    a = (ox + reach * lx) * nx + (oy + reach * ly) * ny
+    b = (ox + reach * hx) * nx + (oy + reach * hy) * ny
+    best = np.where(a > best, a, best)
+    best = np.where(b > best, b, best)
+    c = (ox + reach * nx) * nx + (oy + reach * ny) * ny
+    return np.where(_in_wedge(nx, ny, lx, ly, hx, hy, mx, my) & (c > best), c, best)
+
+
+def sector_hits_walls(ox, oy, reach, lx, ly, hx, hy, mx, my, width, height):  # noqa: ANN001, ANN201
+    """The sector reaches past a wall of [0, width] x [0, height]."""
+    args = (ox, oy, reach, lx, ly, hx, hy, mx, my)
+    return (((ox + reach >= width) & (_support(*args, 1.0, 0.0) >= width))
+            | ((ox - reach <= 0.0) & (_support(*args, -1.0, 0.0) >= 0.0))
+            | ((oy + reach >= height) & (_support(*args, 0.0, 1.0) >= height))
+            | ((oy - reach <= 0.0) & (_support(*args, 0.0, -1.0) >= 0.0)))
+
+
+def _blocks(n_rows: int, n_cols: int) -> list[slice]:
+    rows = max(1, BLOCK_ELEMENTS // max(1, n_cols))
+    return [slice(a, min(n_rows, a + rows)) for a in range(0, n_rows, rows)]
+
+
+# ---- the world ----------------------------------------------------------------
+
+class NumpyWorld:
+    """The state of one run as plain arrays, stepped by NumPy stages.
+
+    Built from the same ``Scenario`` and seed as ``swarm.World`` (the start
+    state comes from ``swarm.state.initial_state``), so both start identical.
+    """
+
+    def __init__(self, scenario: Scenario, seed: int) -> None:
+        if scenario.obstacles:
+            raise NotImplementedError("numpy_baseline models walls and robots only; "
+                                      "the scenario has static obstacles")
+        self.scenario = scenario
+        self.seed = int(seed)
+        self.wp = wp = world_params(scenario)
+        robots, pucks, _ = initial_state(scenario, wp, self.seed)
+        self.xy = np.array(robots.xy, np.float64)
+        self.theta = np.array(robots.theta, np.float64)
+        self.cs = np.array(robots.cs, np.float64)
+        self.v = np.zeros(len(self.theta))
+        self.omega = np.zeros(len(self.theta))
+        self.holding = np.zeros(len(self.theta), np.int64)
+        self.held = np.full((len(self.theta), int(wp.capacity)), -1, np.int64)
+        self.blocked = np.zeros(len(self.theta), np.int64)
+        self.grip_event = np.zeros(len(self.theta), np.int64)
+        self.ref_xy = self.xy.copy()
+        self.ref_theta = np.zeros(len(self.theta))
+        self.ref_valid = np.zeros(len(self.theta), np.int64)
+        self.path_length = np.zeros(len(self.theta))
+        self.min_clearance = np.full(len(self.theta), np.inf)
+        self.puck_xy = np.array(pucks.xy, np.float64)   # C order: one row per puck
+        self.puck_level = np.array(pucks.level, np.int64)
+        self.puck_holder = np.array(pucks.holder, np.int64)
+        self.sector_geom = sector_geometry(SECTOR_CENTRES, wp.sector_half)
+        self.edges, self.lookup = sector_boundaries(SECTOR_CENTRES, wp.sector_half)
+        self.events = np.zeros(len(EVENT_NAMES), np.int64)
+        self.goal_reached = -1
+
+    @property
+    def n_robots(self) -> int:
+        return self.xy.shape[0]
+
+    # ---- sense ----------------------------------------------------------------
+
+    def _world_sectors(self) -> tuple[np.ndarray, ...]:
+        """(lx, ly, hx, hy, mx, my), each (n, 5): sector vectors rotated by the headings."""
+        c = self.cs[:, 0:1]
+        s = self.cs[:, 1:2]
+        g = self.sector_geom
+        out = []
+        for e in range(3):
+            rx = g[None, :, 2 * e]
+            ry = g[None, :, 2 * e + 1]
+            out += [c * rx - s * ry, s * rx + c * ry]
+        return tuple(out)
+
+    def _ir_bits(self, ws: tuple[np.ndarray, ...]) -> np.ndarray:
+        wp = self.wp
+        n = self.n_robots
+        reach, R = wp.ir_reach, wp.robot_radius
+        x = self.xy[:, 0]
+        y = self.xy[:, 1]
+        bits = np.zeros((n, N_SECTORS), bool)
+        near = np.flatnonzero(wall_clearance(x, y, wp.width, wp.height) <= reach)
+        if near.size:
+            ox = x[near, None]
+            oy = y[near, None]
+            bits[near] = sector_hits_walls(ox, oy, reach, *(w[near] for w in ws),
+                                           wp.width, wp.height)
+        lim = reach + R
+        for rows in _blocks(n, n):
+            dx = x[None, :] - x[rows, None]
+            dy = y[None, :] - y[rows, None]
+            close = dx * dx + dy * dy <= lim * lim
+            close[np.arange(close.shape[0]), np.arange(n)[rows]] = False
+            ii, jj = np.nonzero(close)
+            if ii.size == 0:
+                continue
+            ii = ii + rows.start
+            hit = sector_hits_disc(x[ii, None], y[ii, None], reach,
+                                   *(w[ii] for w in ws), x[jj, None], y[jj, None], R)
+            np.logical_or.at(bits, ii, hit)
+        return bits
+
+    def _concentration(self, obs: np.ndarray) -> None:
+        """Floor pucks per sector, whole arena, normalised (SPEC §1)."""
+        n = self.n_robots
+        x = self.xy[:, 0]
+        y = self.xy[:, 1]
+        c = self.cs[:, 0]
+        s = self.cs[:, 1]
+        floor = self.puck_holder < 0
+        px = self.puck_xy[floor, 0]
+        py = self.puck_xy[floor, 1]
+        e = self.edges
+        lookup = self.lookup
+        tiled = e.shape[0] == 6 and lookup[0] == -1 and lookup[6] == -1
+        counts = np.zeros((n, N_SECTORS))
+        for rows in _blocks(n, px.size):
+            dx = px[None, :] - x[rows, None]
+            dy = py[None, :] - y[rows, None]
+            cb = c[rows, None]
+            sb = s[rows, None]
+            fx = cb * dx + sb * dy
+            fy = -sb * dx + cb * dy
+            front = (fx > 0.0) | ((fx == 0.0) & (fy > 0.0))
+            if tiled:  # the engine's fast path: four inner edges, sector lookup[m + 1]
+                m = sum((e[k, 0] * fy - e[k, 1] * fx > 0.0).astype(np.int64)
+                        for k in range(1, 5)) + 1
+            else:
+                m = sum((e[k, 0] * fy - e[k, 1] * fx > 0.0).astype(np.int64)
+                        for k in range(e.shape[0]))
+            sector = np.where(front, lookup[m], -1)
+            nb = sector.shape[0]
+            code = np.where(sector >= 0, sector, N_SECTORS) + (N_SECTORS + 1) * \
+                np.arange(nb)[:, None]
+            counts[rows] = np.bincount(code.ravel(), minlength=nb * (N_SECTORS + 1)) \
+                .reshape(nb, N_SECTORS + 1)[:, :N_SECTORS]
+        total = counts[:, 0] + counts[:, 1] + counts[:, 2] + counts[:, 3] + counts[:, 4]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            obs[:, OBS_CONC:OBS_CONC + N_SECTORS] = np.where(total[:, None] > 0.0,
+                                                             counts / total[:, None], counts)
+
+    def _ahead(self, obs: np.ndarray) -> None:
+        """Puck-ahead count and the cluster size around the nearest puck ahead."""
+        wp = self.wp
+        n = self.n_robots
+        rmin = wp.robot_radius
+        rmax = wp.gripper_offset + wp.ahead_reach
+        floor = np.flatnonzero(self.puck_holder < 0)
+        px = self.puck_xy[floor, 0]
+        py = self.puck_xy[floor, 1]
+        count = np.zeros(n)
+        nearest = np.full(n, -1, np.int64)
+        x = self.xy[:, 0]
+        y = self.xy[:, 1]
+        for rows in _blocks(n, px.size):
+            dx = px[None, :] - x[rows, None]
+            dy = py[None, :] - y[rows, None]
+            d = np.sqrt(dx * dx + dy * dy)
+            ok = ~((d < rmin) | (d > rmax)
+                   | ((self.cs[rows, 0:1] * dx + self.cs[rows, 1:2] * dy) < wp.ahead_cos * d))
+            count[rows] = ok.sum(axis=1)
+            if px.size:
+                best = np.where(ok, d, np.inf).argmin(axis=1)  # first minimum: lowest index
+                nearest[rows] = np.where(ok.any(axis=1), floor[best], -1)
+        obs[:, OBS_PUCK_AHEAD] = count
+        has = np.flatnonzero(nearest >= 0)
+        cluster = np.zeros(n)
+        d2 = wp.cluster_dist * wp.cluster_dist
+        for rows in _blocks(has.size, px.size):
+            q = nearest[has[rows]]
+            dx = px[None, :] - self.puck_xy[q, 0:1]
+            dy = py[None, :] - self.puck_xy[q, 1:2]
+            cluster[has[rows]] = (dx * dx + dy * dy <= d2).sum(axis=1)
+        obs[:, OBS_CLUSTER_AHEAD] = cluster
+
+    def sense(self, step: int = 0) -> np.ndarray:
+        """One observation row per robot, ``(n, OBS_SIZE)`` (the 'sense' stage)."""
+        wp = self.wp
+        n = self.n_robots
+        obs = np.zeros((n, OBS_SIZE))
+        ws = self._world_sectors()
+        obs[:, OBS_IR:OBS_IR + N_SECTORS] = self._ir_bits(ws)
+        self._concentration(obs)
+        self._ahead(obs)
+        obs[:, OBS_HOLDING] = self.holding
+        obs[:, OBS_X] = self.xy[:, 0]
+        obs[:, OBS_Y] = self.xy[:, 1]
+        obs[:, OBS_THETA] = self.theta
+        obs[:, OBS_V] = self.v
+        obs[:, OBS_OMEGA] = self.omega
+        obs[:, OBS_TIME] = step * wp.dt
+        obs[:, OBS_BLOCKED] = self.blocked
+        obs[:, OBS_GRIP_EVENT] = self.grip_event
+        obs[:, OBS_DT] = wp.dt
+        obs[:, OBS_V_MAX] = wp.v_max
+        obs[:, OBS_OMEGA_MAX] = wp.omega_max
+        obs[:, OBS_SECTOR_HALF] = wp.sector_half
+        if wp.has_goal != 0.0:
+            gx = wp.goal_x - self.xy[:, 0]
+            gy = wp.goal_y - self.xy[:, 1]
+            obs[:, OBS_HAS_GOAL] = 1.0
+            obs[:, OBS_GOAL_BEARING] = wrap_angle(np.arctan2(gy, gx) - self.theta)
+            obs[:, OBS_GOAL_DISTANCE] = np.sqrt(gx * gx + gy * gy)
+        return obs
+
+    # ---- track ----------------------------------------------------------------
+
+    def track(self, cmd: np.ndarray) -> None:
+        """Commands to applied (v, omega): Kanayama for MODE_HEADING, clipped."""
+        wp = self.wp
+        x = self.xy[:, 0]
+        y = self.xy[:, 1]
+        vel = cmd[:, CMD_MODE] == MODE_VELOCITY
+        hd = ~vel
+        th_d = cmd[:, CMD_HEADING]
+        v_r = cmd[:, CMD_SPEED]
+        lx = self.ref_xy[:, 0] - x
+        ly = self.ref_xy[:, 1] - y
+        lead2 = lx * lx + ly * ly
+        anchor = hd & ((self.ref_valid == 0) | (self.ref_theta != th_d)
+                       | (lead2 > wp.max_lead * wp.max_lead))
+        self.ref_xy[anchor] = self.xy[anchor]
+        self.ref_theta[anchor] = th_d[anchor]
+        self.ref_valid[:] = np.where(vel, 0, 1)
+        cr = np.cos(th_d)
+        sr = np.sin(th_d)
+        ct = self.cs[:, 0]
+        st = self.cs[:, 1]
+        dx = self.ref_xy[:, 0] - x
+        dy = self.ref_xy[:, 1] - y
+        x_e = ct * dx + st * dy
+        y_e = -st * dx + ct * dy
+        cos_e = cr * ct + sr * st
+        sin_e = sr * ct - cr * st
+        v = np.where(vel, cmd[:, CMD_V], v_r * cos_e + wp.k_x * x_e)
+        w = np.where(vel, cmd[:, CMD_OMEGA], 0.0 + v_r * (wp.k_y * y_e + wp.k_theta * sin_e))
+        self.ref_xy[hd, 0] += v_r[hd] * wp.dt * cr[hd]
+        self.ref_xy[hd, 1] += v_r[hd] * wp.dt * sr[hd]
+        self.v[:] = np.clip(v, -wp.v_max, wp.v_max)
+        self.omega[:] = np.clip(w, -wp.omega_max, wp.omega_max)
+
+    # ---- move -----------------------------------------------------------------
+
+    def _free_scalar(self, i: int, x: float, y: float, others: np.ndarray) -> bool:
+        wp = self.wp
+        R = wp.robot_radius
+        if min(min(x, wp.width - x), min(y, wp.height - y)) < R - OVERLAP_EPS:
+            return False
+        if others.size:
+            dx = x - self.xy[others, 0]
+            dy = y - self.xy[others, 1]
+            lim = 2.0 * R - OVERLAP_EPS
+            if np.any(dx * dx + dy * dy < lim * lim):
+                return False
+        return True
+
+    def _move_one(self, i: int, others: np.ndarray) -> tuple[float, float, float]:
+        """Robot i's clipped arc against walls and the current poses of ``others``."""
+        wp = self.wp
+        x, y = float(self.xy[i, 0]), float(self.xy[i, 1])
+        ct, st = float(self.cs[i, 0]), float(self.cs[i, 1])
+        v, w = float(self.v[i]), float(self.omega[i])
+        dx, dy = (float(a) for a in arc_displacement(ct, st, v, w, wp.dt))
+        if self._free_scalar(i, x + dx, y + dy, others):
+            return x + dx, y + dy, 1.0
+        lo, hi = 0.0, 1.0
+        for _ in range(CLIP_ITERS):
+            mid = 0.5 * (lo + hi)
+            ddx, ddy = (float(a) for a in arc_displacement(ct, st, v, w, mid * wp.dt))
+            if self._free_scalar(i, x + ddx, y + ddy, others):
+                lo = mid
+            else:
+                hi = mid
+        if lo == 0.0:
+            return x, y, 0.0
+        ddx, ddy = (float(a) for a in arc_displacement(ct, st, v, w, lo * wp.dt))
+        return x + ddx, y + ddy, lo
+
+    def move(self) -> None:
+        """Exact arcs, clipped before any overlap (robots in index order).
+
+        A robot with no other robot within ``2 R + 2 v_max dt`` cannot touch
+        one this step, and no other robot can touch it, so all such robots move
+        at once (their wall clipping is a vectorised bisection); robots with a
+        neighbour are moved one by one in index order.
+        """
+        wp = self.wp
+        n = self.n_robots
+        R = wp.robot_radius
+        x0 = self.xy[:, 0].copy()
+        y0 = self.xy[:, 1].copy()
+        ct = self.cs[:, 0]
+        st = self.cs[:, 1]
+        theta1 = wrap_angle(self.theta + self.omega * wp.dt)
+        reach = 2.0 * R + 2.0 * wp.v_max * wp.dt
+        has_nb = np.zeros(n, bool)
+        nbrs: dict[int, np.ndarray] = {}
+        for rows in _blocks(n, n):
+            dx = x0[None, :] - x0[rows, None]
+            dy = y0[None, :] - y0[rows, None]
+            close = dx * dx + dy * dy <= reach * reach
+            close[np.arange(close.shape[0]), np.arange(n)[rows]] = False
+            for a in np.flatnonzero(close.any(axis=1)):
+                nbrs[rows.start + int(a)] = np.flatnonzero(close[a])
+                has_nb[rows.start + a] = True
+        frac = np.ones(n)
+        x1 = x0.copy()
+        y1 = y0.copy()
+        solo = np.flatnonzero(~has_nb)
+        if solo.size:
+            dx, dy = arc_displacement(ct[solo], st[solo], self.v[solo], self.omega[solo], wp.dt)
+            fx = x0[solo] + dx
+            fy = y0[solo] + dy
+            ok = wall_clearance(fx, fy, wp.width, wp.height) >= R - OVERLAP_EPS
+            x1[solo[ok]] = fx[ok]
+            y1[solo[ok]] = fy[ok]
+            bad = solo[~ok]
+            if bad.size:  # vectorised bisection of the fraction against the walls
+                lo = np.zeros(bad.size)
+                hi = np.ones(bad.size)
+                args = (ct[bad], st[bad], self.v[bad], self.omega[bad])
+                for _ in range(CLIP_ITERS):
+                    mid = 0.5 * (lo + hi)
+                    ddx, ddy = arc_displacement(*args, mid * wp.dt)
+                    free = wall_clearance(x0[bad] + ddx, y0[bad] + ddy, wp.width,
+                                          wp.height) >= R - OVERLAP_EPS
+                    lo = np.where(free, mid, lo)
+                    hi = np.where(free, hi, mid)
+                ddx, ddy = arc_displacement(*args, lo * wp.dt)
+                moved = lo != 0.0
+                x1[bad] = np.where(moved, x0[bad] + ddx, x0[bad])
+                y1[bad] = np.where(moved, y0[bad] + ddy, y0[bad])
+                frac[bad] = lo
+        self.xy[solo, 0] = x1[solo]
+        self.xy[solo, 1] = y1[solo]
+        for i in sorted(nbrs):  # index order: each against the others' current poses
+            xi, yi, f = self._move_one(i, nbrs[i])
+            self.xy[i, 0] = xi
+            self.xy[i, 1] = yi
+            frac[i] = f
+        x1 = self.xy[:, 0]
+        y1 = self.xy[:, 1]
+        blocked = (frac < 1.0).astype(np.int64)
+        self.blocked[:] = blocked
+        self.events[2] += int(blocked.sum())
+        self.path_length += np.sqrt((x1 - x0) * (x1 - x0) + (y1 - y0) * (y1 - y0))
+        self.theta[:] = theta1
+        self.cs[:, 0] = np.cos(theta1)
+        self.cs[:, 1] = np.sin(theta1)
+        clear = wall_clearance(x1, y1, wp.width, wp.height) - R
+        np.minimum(self.min_clearance, clear, out=self.min_clearance)
+        if wp.has_goal != 0.0 and self.goal_reached < 0:
+            gx = x1 - wp.goal_x
+            gy = y1 - wp.goal_y
+            hit = np.flatnonzero(gx * gx + gy * gy <= wp.goal_radius * wp.goal_radius)
+            if hit.size:
+                self.goal_reached = int(hit[0])
+
+    # ---- grip -----------------------------------------------------------------
+
+    def _scoopable(self, gx: float, gy: float) -> int:
+        """The floor puck that fits the gripper at (gx, gy): top level, nearest, lowest."""
+        lim2 = self.wp.scoop_radius * self.wp.scoop_radius
+        dx = self.puck_xy[:, 0] - gx
+        dy = self.puck_xy[:, 1] - gy
+        d2 = dx * dx + dy * dy
+        cand = np.flatnonzero((d2 <= lim2) & (self.puck_holder < 0))
+        if cand.size == 0:
+            return -1
+        order = np.lexsort((cand, d2[cand], -self.puck_level[cand]))
+        return int(cand[order[0]])
+
+    def _stack_level(self, gx: float, gy: float) -> int:
+        lim2 = self.wp.stack_dist * self.wp.stack_dist
+        dx = self.puck_xy[:, 0] - gx
+        dy = self.puck_xy[:, 1] - gy
+        under = (dx * dx + dy * dy < lim2) & (self.puck_holder < 0)
+        return int(self.puck_level[under].max()) + 1 if under.any() else 0
+
+    def _drop_all(self, i: int, gx: float, gy: float) -> None:
+        for a in range(int(self.holding[i])):
+            q = self.held[i, a]
+            self.puck_level[q] = self._stack_level(gx, gy)
+            self.puck_holder[q] = -1
+            self.puck_xy[q] = gx, gy
+            self.held[i, a] = -1
+        self.holding[i] = 0
+
+    def grip(self, cmd: np.ndarray) -> None:
+        """Scoop / put down / Beckers release in index order; held pucks follow.
+
+        Only robots that can change the pucks are visited one by one: those
+        with a scoopable puck now, those putting down, and those whose gripper
+        is near a gripper that puts down (a puck dropped this step may fit it).
+        """
+        wp = self.wp
+        n = self.n_robots
+        beckers = wp.gripper_mode == MODE_BECKERS
+        cap = int(wp.capacity)
+        gx = self.xy[:, 0] + wp.gripper_offset * self.cs[:, 0]
+        gy = self.xy[:, 1] + wp.gripper_offset * self.cs[:, 1]
+        self.grip_event[:] = 0
+        g = cmd[:, CMD_GRIP]
+        want = np.full(n, True) if beckers else (g == GRIP_PICK) & (self.holding < cap)
+        drop = ~want & (not beckers) & (g == GRIP_DROP) & (self.holding > 0)
+        active = drop.copy()
+        floor = np.flatnonzero(self.puck_holder < 0)
+        w_idx = np.flatnonzero(want)
+        lim2 = wp.scoop_radius * wp.scoop_radius
+        for rows in _blocks(w_idx.size, floor.size):
+            dx = self.puck_xy[floor, 0][None, :] - gx[w_idx[rows], None]
+            dy = self.puck_xy[floor, 1][None, :] - gy[w_idx[rows], None]
+            active[w_idx[rows]] |= (dx * dx + dy * dy <= lim2).any(axis=1)
+        # robots that may put pucks down this step: GRIP_DROP, or a Beckers release
+        d_idx = np.flatnonzero(drop | (active & want & (self.holding >= cap)))
+        if d_idx.size and w_idx.size:  # generous: visiting a robot one by one is always exact
+            near = 4.0 * lim2
+            for a in d_idx:
+                ddx = gx[w_idx] - gx[a]
+                ddy = gy[w_idx] - gy[a]
+                active[w_idx[ddx * ddx + ddy * ddy <= near]] = True
+        for i in np.flatnonzero(active):
+            gxi, gyi = float(gx[i]), float(gy[i])
+            if want[i]:
+                q = self._scoopable(gxi, gyi)
+                if q < 0:
+                    continue
+                if self.holding[i] < cap:
+                    self.puck_holder[q] = i
+                    self.puck_level[q] = 0
+                    self.puck_xy[q] = gxi, gyi
+                    self.held[i, self.holding[i]] = q
+                    self.holding[i] += 1
+                    self.events[0] += 1
+                else:  # Beckers: one more than the scoop holds -> leave them all here
+                    self._drop_all(i, gxi, gyi)
+                    self.grip_event[i] = 1
+                    self.events[3] += 1
+                    self.events[1] += 1
+            else:
+                self._drop_all(i, gxi, gyi)
+                self.events[1] += 1
+        rows, cols = np.nonzero(self.held >= 0)
+        q = self.held[rows, cols]
+        self.puck_xy[q, 0] = gx[rows]
+        self.puck_xy[q, 1] = gy[rows]
+
+    # ---- the step -------------------------------------------------------------
+
+    def act(self, cmd: np.ndarray) -> None:
+        """Apply commands ``(n, CMD_SIZE)`` for one step: track, move, grip."""
+        cmd = np.asarray(cmd, np.float64)
+        self.track(cmd)
+        self.move()
+        self.grip(cmd)
+
+
+def check_commands(cmd: np.ndarray, v_max: float, omega_max: float) -> np.ndarray:
+    """Robots whose command is invalid (non-finite, bad mode/grip, out of range)."""
+    finite = np.isfinite(cmd).all(axis=1)
+    m = cmd[:, CMD_MODE]
+    g = cmd[:, CMD_GRIP]
+    ok = finite & ((m == MODE_HEADING) | (m == MODE_VELOCITY)) & \
+        ((g == GRIP_KEEP) | (g == GRIP_PICK) | (g == GRIP_DROP))
+    hd = m == MODE_HEADING
+    ok &= ~hd | ((cmd[:, CMD_SPEED] >= 0.0) & (cmd[:, CMD_SPEED] <= v_max * _TOL))
+    ok &= hd | ((np.abs(cmd[:, CMD_V]) <= v_max * _TOL)
+                & (np.abs(cmd[:, CMD_OMEGA]) <= omega_max * _TOL))
+    return np.flatnonzero(~ok)
+
+
+def run_steps(world: NumpyWorld, controller: Any, n_steps: int, step0: int = 0,
+              memory: np.ndarray | None = None) -> np.ndarray:
+    """Step ``world`` ``n_steps`` times with a compiled controller; returns its memory.
+
+    ``controller`` is a ``controllers.api.Controller`` (its default params).
+    Raises ``RuntimeError`` naming the robot and step of an invalid command.
+    """
+    params = controller.make_params()
+    cparams = params_to_array(params)
+    n = world.n_robots
+    if memory is None:
+        memory = np.ascontiguousarray(controller.init_memory(params, n), dtype=np.float64)
+    cmd = np.zeros((n, 4))
+    decide = controller.decide
+    seed = world.seed
+    wp = world.wp
+    for step in range(step0, step0 + n_steps):
+        obs = world.sense(step)
+        for i in range(n):
+            decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])
+        bad = check_commands(cmd, wp.v_max, wp.omega_max)
+        if bad.size:
+            raise RuntimeError(f"controller {controller.name!r}, robot {int(bad[0])}, step "
+                               f"{step}: invalid command {cmd[bad[0]].tolist()}")
+        world.act(cmd)
+    return memory
