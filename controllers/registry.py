@@ -17,6 +17,10 @@ GROUP = "swarm.controllers"
 #: Built-in controllers: name -> "module:attribute", imported on first use.
 BUILTIN = {
     "random_walk": "controllers.random_walk:CONTROLLER",
+    "concentration": "controllers.concentration:CONTROLLER",
+    "immune": "controllers.immune:CONTROLLER",
+    "immune_amygdala": "controllers.immune_amygdala:CONTROLLER",
+    "immune_amygdala_advisor": "controllers.immune_amygdala_advisor:CONTROLLER",
 }
 
 _loaded: dict[str, Any] = {}
