@@ -46,6 +46,7 @@ class WorldParams(NamedTuple):
     goal_y: float           # m
     goal_radius: float      # m
     record_steps: float     # steps between records
+    conc_grid_min_pucks: float  # pucks from which the grid concentration method is used
 
 
 def gripper_offset(robot_radius: float, r_puck: float) -> float:
@@ -95,4 +96,5 @@ def world_params(s: Scenario) -> WorldParams:
         goal_y=0.0 if g is None else float(g.y),
         goal_radius=0.0 if g is None else float(g.radius),
         record_steps=float(steps_per(s.time.record_every_s, s.time.dt)),
+        conc_grid_min_pucks=float(s.engine.conc_grid_min_pucks),
     )

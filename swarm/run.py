@@ -119,8 +119,8 @@ class World:
         """Rebuild the puck grid, doubling its capacity until nothing overflows."""
         while True:
             g = self.pgrid
-            if puck_grid_build(g.counts, g.items, g.slot, g.shape, g.cell, self.pucks.xy,
-                               self.pucks.holder):
+            if puck_grid_build(g.counts, g.items, g.slot, g.shape, g.cell, g.row_prefix,
+                               self.pucks.xy, self.pucks.holder):
                 return
             self.capacity *= 2
             wp = self.wp

@@ -27,6 +27,7 @@ class PuckGrid(NamedTuple):
     slot: np.ndarray     # (n_pucks,) int64, cell of each gridded puck, -1 if not gridded
     shape: np.ndarray    # (3,) int64: nx, ny, overflow flag (0/1)
     cell: np.ndarray     # (1,) float64, cell side (m)
+    row_prefix: np.ndarray  # (ny, nx + 1) int64, pucks in cells 0..j-1 of each row
 
 
 class CsrGrid(NamedTuple):
@@ -60,7 +61,7 @@ def make_puck_grid(width: float, height: float, min_cell: float, n_pucks: int,
     cell = max(width / nx, height / ny)
     return PuckGrid(np.zeros(nx * ny, np.int64), np.full((nx * ny, capacity), -1, np.int64),
                     np.full(n_pucks, -1, np.int64), np.array([nx, ny, 0], np.int64),
-                    np.array([cell]))
+                    np.array([cell]), np.zeros((ny, nx + 1), np.int64))
 
 
 def make_csr_grid(width: float, height: float, min_cell: float, n: int) -> CsrGrid:
@@ -98,7 +99,7 @@ def cell_range(x, y, reach, cell, nx, ny):
 # ---- fixed-capacity puck grid ------------------------------------------------
 
 @njit(cache=True, _nrt=False)
-def puck_grid_insert(counts, items, slot, shape, cell, k, x, y):
+def puck_grid_insert(counts, items, slot, shape, cell, row_prefix, k, x, y):
     """Put puck k at (x, y) into its cell; on a full cell set the overflow flag."""
     nx = shape[0]
     cx, cy = cell_coords(x, y, cell[0], nx, shape[1])
@@ -111,15 +112,21 @@ def puck_grid_insert(counts, items, slot, shape, cell, k, x, y):
     items[c, n] = k
     counts[c] = n + 1
     slot[k] = c
+    for j in range(cx + 1, nx + 1):  # O(nx) per event: events are rare, queries are not
+        row_prefix[cy, j] += 1
     return True
 
 
 @njit(cache=True, _nrt=False)
-def puck_grid_remove(counts, items, slot, k):
+def puck_grid_remove(counts, items, slot, shape, row_prefix, k):
     """Take puck k out of its cell (order of the rest kept: results stay index-ordered)."""
     c = slot[k]
     if c < 0:
         return
+    nx = shape[0]
+    cy = c // nx
+    for j in range(c - cy * nx + 1, nx + 1):
+        row_prefix[cy, j] -= 1
     n = counts[c]
     j = 0
     while j < n and items[c, j] != k:
@@ -133,15 +140,29 @@ def puck_grid_remove(counts, items, slot, k):
 
 
 @njit(cache=True, _nrt=False)
-def puck_grid_build(counts, items, slot, shape, cell, puck_xy, puck_holder):
+def puck_grid_build(counts, items, slot, shape, cell, row_prefix, puck_xy, puck_holder):
     """Fill the grid with every floor puck, in index order; returns False on overflow."""
     counts[:] = 0
     items[:, :] = -1
     slot[:] = -1
     shape[2] = 0
+    nx = shape[0]
+    ny = shape[1]
     for k in range(puck_xy.shape[0]):
         if puck_holder[k] < 0:
-            puck_grid_insert(counts, items, slot, shape, cell, k, puck_xy[k, 0], puck_xy[k, 1])
+            cx, cy = cell_coords(puck_xy[k, 0], puck_xy[k, 1], cell[0], nx, ny)
+            c = cy * nx + cx
+            n = counts[c]
+            if n >= items.shape[1]:
+                shape[2] = 1
+                continue
+            items[c, n] = k
+            counts[c] = n + 1
+            slot[k] = c
+    for cy in range(ny):
+        row_prefix[cy, 0] = 0
+        for cx in range(nx):
+            row_prefix[cy, cx + 1] = row_prefix[cy, cx] + counts[cy * nx + cx]
     return shape[2] == 0
 
 

@@ -103,7 +103,7 @@ def stack_level(gx, gy, stack_dist, puck_xy, puck_level, puck_holder, g_counts, 
 
 @njit(cache=True, _nrt=False)
 def _pick(i, q, gx, gy, robots, pucks, pgrid):
-    puck_grid_remove(pgrid.counts, pgrid.items, pgrid.slot, q)
+    puck_grid_remove(pgrid.counts, pgrid.items, pgrid.slot, pgrid.shape, pgrid.row_prefix, q)
     pucks.holder[q] = i
     pucks.level[q] = 0
     pucks.xy[q, 0] = gx
@@ -122,8 +122,8 @@ def _drop_all(i, gx, gy, wp, robots, pucks, pgrid):
         pucks.level[q] = lvl
         pucks.xy[q, 0] = gx
         pucks.xy[q, 1] = gy
-        puck_grid_insert(pgrid.counts, pgrid.items, pgrid.slot, pgrid.shape, pgrid.cell, q,
-                         gx, gy)
+        puck_grid_insert(pgrid.counts, pgrid.items, pgrid.slot, pgrid.shape, pgrid.cell,
+                         pgrid.row_prefix, q, gx, gy)
         robots.held[i, a] = -1
     robots.holding[i] = 0
 

@@ -41,6 +41,7 @@ from swarm.kernels.collide import (
     sector_hits_rect,
     sector_hits_walls,
 )
+from swarm.kernels.conc import concentration_counts, concentration_counts_grid
 from swarm.kernels.grid import cell_range
 from swarm.kernels.kinematics import wrap_angle
 
@@ -152,76 +153,6 @@ def ir_bits(i, x, y, ws, reach, radius, width, height, circles, rects, robot_xy,
 
 
 @njit(cache=True, _nrt=False)
-def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
-    """Floor pucks per sector, whole arena (SPEC §1): exact counts into
-    out[row, OBS_CONC:OBS_CONC + 5].
-
-    The hot loop is branch-free; the usual case of five sectors that tile the
-    front half-plane (six edges) has its edges held in registers.
-    """
-    if edges.shape[0] == 6 and lookup[0] == -1 and lookup[6] == -1:
-        _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row)
-        return
-    n_edges = edges.shape[0]
-    n0 = n1 = n2 = n3 = n4 = 0.0  # scalar accumulators: no allocation, no branches
-    for p in range(puck_xy.shape[0]):
-        dx = puck_xy[p, 0] - x
-        dy = puck_xy[p, 1] - y
-        fx = c * dx + s * dy
-        fy = -s * dx + c * dy
-        m = 0
-        for e in range(n_edges):
-            m += edges[e, 0] * fy - edges[e, 1] * fx > 0.0
-        ok = (puck_holder[p] < 0) & ((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
-        k = lookup[m] if ok else -1
-        n0 += k == 0
-        n1 += k == 1
-        n2 += k == 2
-        n3 += k == 3
-        n4 += k == 4
-    out[row, OBS_CONC] = n0
-    out[row, OBS_CONC + 1] = n1
-    out[row, OBS_CONC + 2] = n2
-    out[row, OBS_CONC + 3] = n3
-    out[row, OBS_CONC + 4] = n4
-
-
-@njit(cache=True, _nrt=False)
-def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
-    """``concentration_counts`` for five sectors tiling the front: the outer edges
-    are +-90 deg, so only the four inner edges are tested per puck."""
-    e1x, e1y = edges[1, 0], edges[1, 1]
-    e2x, e2y = edges[2, 0], edges[2, 1]
-    e3x, e3y = edges[3, 0], edges[3, 1]
-    e4x, e4y = edges[4, 0], edges[4, 1]
-    # m counts the inner edges strictly passed; in front, m + 1 edges are passed
-    # (edge 0 at -90 deg always), so count c_{m+1} maps to sector lookup[m + 1].
-    # Positions are Fortran-ordered (x and y each contiguous) so this loop runs
-    # on SIMD lanes.
-    c1 = c2 = c3 = c4 = c5 = 0  # integer sums: associative, so the loop vectorises
-    for p in range(puck_xy.shape[0]):
-        dx = puck_xy[p, 0] - x
-        dy = puck_xy[p, 1] - y
-        fx = c * dx + s * dy
-        fy = -s * dx + c * dy
-        ok = np.int64(puck_holder[p] < 0) & np.int64((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
-        m = np.int64(e1x * fy - e1y * fx > 0.0) + np.int64(e2x * fy - e2y * fx > 0.0) \
-            + np.int64(e3x * fy - e3y * fx > 0.0) + np.int64(e4x * fy - e4y * fx > 0.0)
-        c1 += ok & np.int64(m == 0)
-        c2 += ok & np.int64(m == 1)
-        c3 += ok & np.int64(m == 2)
-        c4 += ok & np.int64(m == 3)
-        c5 += ok & np.int64(m == 4)
-    for k in range(N_SECTORS):
-        out[row, OBS_CONC + k] = 0.0
-    out[row, OBS_CONC + lookup[1]] += c1
-    out[row, OBS_CONC + lookup[2]] += c2
-    out[row, OBS_CONC + lookup[3]] += c3
-    out[row, OBS_CONC + lookup[4]] += c4
-    out[row, OBS_CONC + lookup[5]] += c5
-
-
-@njit(cache=True, _nrt=False)
 def puck_ahead(x, y, c, s, wp, puck_xy, puck_holder, g_counts, g_items, g_shape, g_cell):
     """(count, nearest) of floor pucks ahead of the gripper (SPEC §1 'puck ahead').
 
@@ -328,7 +259,11 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
         world_sectors(sector_geom, c, s, ws)
         ir_bits(i, x, y, ws, wp.ir_reach, wp.robot_radius, wp.width, wp.height, circles,
                 rects, rxy, r_start, r_items, r_shape, r_cell, obs, i)
-        concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder, obs, i)
+        if g_shape[2] == 0 and puck_xy.shape[0] >= wp.conc_grid_min_pucks:
+            concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, holder, g_counts,
+                                      g_items, g_shape, g_cell, pgrid.row_prefix, obs, i)
+        else:
+            concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder, obs, i)
         total = 0.0
         for k in range(N_SECTORS):
             total += obs[i, OBS_CONC + k]

@@ -1,0 +1,219 @@
+"""Whole-arena puck-concentration detectors: exact counts per sector (SPEC §1).
+
+Two exact methods, chosen by the number of pucks:
+
+- ``concentration_counts``: every floor puck is rotated into the robot frame
+  and classified against the sector edges. Branch-free, on SIMD lanes (puck
+  positions are Fortran-ordered); O(pucks) per robot, the fastest below a few
+  thousand pucks.
+- ``concentration_counts_grid``: the puck grid's per-row prefix counts give the
+  pucks of every cell that lies entirely inside a sector in O(1) per row run;
+  only the cells a sector edge crosses are resolved puck by puck. With about
+  one puck per cell on a G x G grid this costs O(G) = O(sqrt(pucks)) per robot
+  and sector. A cell counts as "inside" only with a margin of ``MARGIN`` m
+  from the edge lines, so any puck whose classification could depend on
+  rounding is classified by the same per-puck test as the first method: both
+  give identical counts.
+
+A puck lies in sector k when its bearing is in ``(lo_k, hi_k]``:
+``cross(lo_k, d) > 0`` and ``cross(hi_k, d) <= 0`` (sectors narrower than 180
+deg). A puck under the robot's centre has no bearing and is not counted.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from controllers.api import OBS_CONC
+
+N_SECTORS = 5
+MARGIN = 1e-9   # m: cells closer than this to an edge line are resolved puck by puck
+
+
+@njit(cache=True, _nrt=False)
+def is_tiled(edges, lookup):
+    """Five sectors that tile the front half-plane: six edges, +-90 deg outermost."""
+    return edges.shape[0] == 6 and lookup[0] == -1 and lookup[6] == -1
+
+
+@njit(cache=True, _nrt=False)
+def puck_sector(fx, fy, edges, lookup, tiled):
+    """Sector of one direction (fx, fy) in the robot frame, or -1.
+
+    The same arithmetic as the counting loops below, so a puck resolved here
+    and a puck counted there are classified identically.
+    """
+    if tiled:
+        ok = (fx > 0.0) | ((fx == 0.0) & (fy > 0.0))
+        m = np.int64(edges[1, 0] * fy - edges[1, 1] * fx > 0.0) \
+            + np.int64(edges[2, 0] * fy - edges[2, 1] * fx > 0.0) \
+            + np.int64(edges[3, 0] * fy - edges[3, 1] * fx > 0.0) \
+            + np.int64(edges[4, 0] * fy - edges[4, 1] * fx > 0.0)
+        return lookup[m + 1] if ok else -1
+    m = 0
+    for e in range(edges.shape[0]):
+        m += edges[e, 0] * fy - edges[e, 1] * fx > 0.0
+    ok = (fx > 0.0) | ((fx == 0.0) & (fy > 0.0))
+    return lookup[m] if ok else -1
+
+
+@njit(cache=True, _nrt=False)
+def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
+    """Floor pucks per sector, whole arena (SPEC §1): exact counts into
+    out[row, OBS_CONC:OBS_CONC + 5].
+
+    The hot loop is branch-free; the usual case of five sectors that tile the
+    front half-plane (six edges) has its edges held in registers.
+    """
+    if edges.shape[0] == 6 and lookup[0] == -1 and lookup[6] == -1:
+        _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row)
+        return
+    n_edges = edges.shape[0]
+    n0 = n1 = n2 = n3 = n4 = 0.0  # scalar accumulators: no allocation, no branches
+    for p in range(puck_xy.shape[0]):
+        dx = puck_xy[p, 0] - x
+        dy = puck_xy[p, 1] - y
+        fx = c * dx + s * dy
+        fy = -s * dx + c * dy
+        m = 0
+        for e in range(n_edges):
+            m += edges[e, 0] * fy - edges[e, 1] * fx > 0.0
+        ok = (puck_holder[p] < 0) & ((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
+        k = lookup[m] if ok else -1
+        n0 += k == 0
+        n1 += k == 1
+        n2 += k == 2
+        n3 += k == 3
+        n4 += k == 4
+    out[row, OBS_CONC] = n0
+    out[row, OBS_CONC + 1] = n1
+    out[row, OBS_CONC + 2] = n2
+    out[row, OBS_CONC + 3] = n3
+    out[row, OBS_CONC + 4] = n4
+
+
+@njit(cache=True, _nrt=False)
+def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
+    """``concentration_counts`` for five sectors tiling the front: the outer edges
+    are +-90 deg, so only the four inner edges are tested per puck."""
+    e1x, e1y = edges[1, 0], edges[1, 1]
+    e2x, e2y = edges[2, 0], edges[2, 1]
+    e3x, e3y = edges[3, 0], edges[3, 1]
+    e4x, e4y = edges[4, 0], edges[4, 1]
+    # m counts the inner edges strictly passed; in front, m + 1 edges are passed
+    # (edge 0 at -90 deg always), so count c_{m+1} maps to sector lookup[m + 1].
+    # Positions are Fortran-ordered (x and y each contiguous) so this loop runs
+    # on SIMD lanes.
+    c1 = c2 = c3 = c4 = c5 = 0  # integer sums: associative, so the loop vectorises
+    for p in range(puck_xy.shape[0]):
+        dx = puck_xy[p, 0] - x
+        dy = puck_xy[p, 1] - y
+        fx = c * dx + s * dy
+        fy = -s * dx + c * dy
+        ok = np.int64(puck_holder[p] < 0) & np.int64((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
+        m = np.int64(e1x * fy - e1y * fx > 0.0) + np.int64(e2x * fy - e2y * fx > 0.0) \
+            + np.int64(e3x * fy - e3y * fx > 0.0) + np.int64(e4x * fy - e4y * fx > 0.0)
+        c1 += ok & np.int64(m == 0)
+        c2 += ok & np.int64(m == 1)
+        c3 += ok & np.int64(m == 2)
+        c4 += ok & np.int64(m == 3)
+        c5 += ok & np.int64(m == 4)
+    for k in range(N_SECTORS):
+        out[row, OBS_CONC + k] = 0.0
+    out[row, OBS_CONC + lookup[1]] += c1
+    out[row, OBS_CONC + lookup[2]] += c2
+    out[row, OBS_CONC + lookup[3]] += c3
+    out[row, OBS_CONC + lookup[4]] += c4
+    out[row, OBS_CONC + lookup[5]] += c5
+
+
+
+@njit(cache=True, _nrt=False)
+def _half_plane_columns(ux, uy, sigma, ax, ay, y0, y1, h, nx):
+    """Columns of one row band fully inside / possibly inside {sigma * cross(u, p - a) > 0}.
+
+    Returns (full0, full1, cand0, cand1): inclusive column ranges (empty when
+    first > last). "Full" means inside by ``MARGIN`` in cross units, far beyond
+    rounding, so a full cell's pucks need no test of their own.
+    """
+    g0 = sigma * ux * (y0 - ay)
+    g1 = sigma * ux * (y1 - ay)
+    g_min = min(g0, g1)
+    g_max = max(g0, g1)
+    a = -sigma * uy   # sigma * cross = g(y) + a * (x - ax)
+    last = nx - 1
+    if a == 0.0:
+        full0, full1 = (0, last) if g_min > MARGIN else (1, 0)
+        cand0, cand1 = (0, last) if g_max >= -MARGIN else (1, 0)
+        return full0, full1, cand0, cand1
+    # thresholds carry the margin in cross units, so exact floors are safe; they are
+    # clamped to keep near-horizontal lines (tiny a) within integer range
+    t_full = min(max(ax + (MARGIN - g_min) / a, -1e12), 1e12) / h
+    t_cand = min(max(ax + (-MARGIN - g_max) / a, -1e12), 1e12) / h
+    if a > 0.0:
+        # inside where x > t: full if the cell's left edge c h > t_full,
+        # possibly inside if its right edge (c + 1) h > t_cand
+        full0 = int(math.floor(t_full)) + 1
+        cand0 = int(math.floor(t_cand))
+        return max(full0, 0), last, max(cand0, 0), last
+    # inside where x < t: full if the right edge (c + 1) h < t_full,
+    # possibly inside if the left edge c h < t_cand
+    full1 = int(math.ceil(t_full)) - 2
+    cand1 = int(math.floor(t_cand))
+    return 0, min(full1, last), 0, min(cand1, last)
+
+
+@njit(cache=True, _nrt=False)
+def _resolve(cy, cx0, cx1, k, x, y, c, s, edges, lookup, tiled, puck_xy, g_counts, g_items,
+             nx):
+    """Pucks of cells cx0..cx1 of row cy that lie in sector k, one by one."""
+    n = 0
+    for cx in range(cx0, cx1 + 1):
+        cc = cy * nx + cx
+        for i in range(g_counts[cc]):
+            q = g_items[cc, i]
+            dx = puck_xy[q, 0] - x
+            dy = puck_xy[q, 1] - y
+            if puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled) == k:
+                n += 1
+    return n
+
+
+@njit(cache=True, _nrt=False)
+def concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, puck_holder, g_counts,
+                              g_items, g_shape, g_cell, row_prefix, out, row):
+    """Exact counts per sector from the puck grid (see the module docstring).
+
+    ws (5, 6): the sectors' edge vectors in the world frame (``world_sectors``).
+    The grid must hold every floor puck (no overflow).
+    """
+    nx = g_shape[0]
+    ny = g_shape[1]
+    h = g_cell[0]
+    tiled = is_tiled(edges, lookup)
+    for k in range(N_SECTORS):
+        lx, ly, hx, hy = ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3]
+        total = 0
+        for cy in range(ny):
+            y0 = cy * h
+            y1 = y0 + h
+            a0, a1, b0, b1 = _half_plane_columns(lx, ly, 1.0, x, y, y0, y1, h, nx)
+            e0, e1, f0, f1 = _half_plane_columns(hx, hy, -1.0, x, y, y0, y1, h, nx)
+            cand0 = max(b0, f0)
+            cand1 = min(b1, f1)
+            if cand0 > cand1:
+                continue
+            full0 = max(a0, e0)
+            full1 = min(a1, e1)
+            if full0 <= full1:
+                total += row_prefix[cy, full1 + 1] - row_prefix[cy, full0]
+                # partly-inside cells on either side of the full run
+                total += _resolve(cy, cand0, min(full0 - 1, cand1), k, x, y, c, s, edges,
+                                  lookup, tiled, puck_xy, g_counts, g_items, nx)
+                total += _resolve(cy, max(full1 + 1, cand0), cand1, k, x, y, c, s, edges,
+                                  lookup, tiled, puck_xy, g_counts, g_items, nx)
+            else:
+                total += _resolve(cy, cand0, cand1, k, x, y, c, s, edges, lookup, tiled,
+                                  puck_xy, g_counts, g_items, nx)
+        out[row, OBS_CONC + k] = total

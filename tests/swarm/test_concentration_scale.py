@@ -1,0 +1,75 @@
+"""The grid concentration method gives exactly the brute-force counts."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import swarm
+from controllers.api import OBS_CONC
+from swarm.run import World
+
+
+def worlds_pair(n_robots, n_pucks, side, seed, capacity=16):
+    base = swarm.scenario.build_scenario({
+        "arena": {"width": side, "height": side},
+        "robots": {"count": n_robots},
+        "pucks": {"layout": "random", "count": n_pucks},
+        "engine": {"puck_cell_capacity": capacity},
+    })
+    brute = World(swarm.apply_overrides(base, ["engine.conc_grid_min_pucks=1000000000"]), seed)
+    grid = World(swarm.apply_overrides(base, ["engine.conc_grid_min_pucks=0"]), seed)
+    return brute, grid
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(1, 12), st.integers(1, 600), st.floats(0.5, 6.0), st.integers(0, 10**6))
+def test_grid_counts_equal_brute_force_on_random_layouts(n_robots, n_pucks, side, seed):
+    n_pucks = min(n_pucks, int(side * side * 400))  # what fits without overlap
+    brute, grid = worlds_pair(n_robots, n_pucks, side, seed)
+    a = brute.sense()[:, OBS_CONC:OBS_CONC + 5]
+    b = grid.sense()[:, OBS_CONC:OBS_CONC + 5]
+    assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("theta", [0.0, math.pi / 2, -math.pi / 2, math.pi, math.pi / 4,
+                                   math.radians(18.0), math.radians(-54.0)])
+def test_edge_aligned_headings_and_pucks_on_edge_lines(theta):
+    # pucks placed exactly on the sector edge lines and on grid cell borders
+    x, y = 1.0, 1.0
+    pts = []
+    for edge in (-90.0, -54.0, -18.0, 18.0, 54.0, 90.0):
+        a = theta + math.radians(edge)
+        for dist in (0.1, 0.25, 0.5, 0.75):
+            px, py = x + dist * math.cos(a), y + dist * math.sin(a)
+            if 0.02 < px < 1.98 and 0.02 < py < 1.98:
+                pts.append([px, py])
+    pts += [[0.5, 0.5], [1.5, 1.5], [1.0, 1.5], [1.5, 1.0], [0.25, 1.0]]
+    data = {"arena": {"width": 2.0, "height": 2.0},
+            "robots": {"count": 1, "start_poses": [[x, y, theta]]},
+            "pucks": {"layout": "custom", "positions": pts}}
+    s = swarm.scenario.build_scenario(data)
+    a = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=1000000"]), 1).sense()
+    b = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=0"]), 1).sense()
+    assert np.array_equal(a[:, OBS_CONC:OBS_CONC + 5], b[:, OBS_CONC:OBS_CONC + 5])
+
+
+def test_grid_counts_stay_exact_while_pucks_are_picked_and_dropped():
+    s = swarm.apply_overrides(swarm.Scenario(), ["robots.count=6", "time.limit_s=300",
+                                                 "time.record_every_s=30"])
+    brute = swarm.run(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=1000000"]),
+                      "random_walk", seed=9)
+    grid = swarm.run(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=0"]),
+                     "random_walk", seed=9)
+    assert brute.events["pickups"] > 10
+    assert np.array_equal(brute.records.puck_xy, grid.records.puck_xy)
+    assert np.array_equal(brute.records.robot_xy, grid.records.robot_xy)
+
+
+def test_an_overflowing_grid_falls_back_to_the_exact_scan():
+    brute, grid = worlds_pair(5, 300, 1.0, 3)
+    grid.pgrid.shape[2] = 1  # as after an insert into a full cell, before the rebuild
+    assert np.array_equal(brute.sense()[:, OBS_CONC:OBS_CONC + 5],
+                          grid.sense()[:, OBS_CONC:OBS_CONC + 5])
