@@ -479,6 +479,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         if name != "random_walk":
             report["targets"].append(_target(
                 f"cost ratio as above, {name}, CPU", c["ratio_cpu"], TARGET_COST_RATIO, "lower"))
+    if quick:
+        for t in report["targets"]:
+            t["note"] = ("--quick: short runs, not the reported numbers; " + t["note"]).rstrip("; ")
     report["load_average_end"] = load_average()
     report["suite_wall_s"] = time.perf_counter() - t_start
     if rw:

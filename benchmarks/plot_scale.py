@@ -1,0 +1,75 @@
+"""Scaling plot from ``bench_scale.py`` JSON: cost per robot-step vs robots.
+
+    python benchmarks/plot_scale.py benchmarks/bench_scale.json benchmarks/bench_scale.png
+
+One line per controller (CPU ns per robot-step at the constant-density
+points), the named reference points marked, the NumPy baseline where it was
+measured, and the issue's 3x band above the (10 robots, 490 pucks) cost.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def plot(report: dict, out: Path) -> Path:
+    """Write the PNG and return its path."""
+    fig, ax = plt.subplots(figsize=(7.0, 4.5), dpi=120)
+    for name, rows in report["scale"].items():
+        series = sorted((r for r in rows if r["label"].startswith("n=")), key=lambda r: r["robots"])
+        line, = ax.plot([r["robots"] for r in series], [r["ns_per_robot_step_cpu"] for r in series],
+                        "o-", label=f"{name} (constant density)")
+        for r in series:
+            ax.annotate(f"{r['pucks']:,} pucks", (r["robots"], r["ns_per_robot_step_cpu"]),
+                        textcoords="offset points", xytext=(4, 4), fontsize=7,
+                        color=line.get_color())
+        small = [r for r in rows if r["label"] == "named_small"]
+        if small:
+            ax.plot([small[0]["robots"]], [small[0]["ns_per_robot_step_cpu"]], "s",
+                    color=line.get_color(), mfc="none", ms=9,
+                    label=f"{name}: 10 robots, {small[0]['pucks']} pucks")
+            if name == "random_walk":
+                ax.axhline(3.0 * small[0]["ns_per_robot_step_cpu"], color="grey", ls=":",
+                           lw=1, label="3x the (10, 490) cost (target)")
+    base = report.get("numpy_baseline_scale") or []
+    base = sorted((r for r in base if r["label"].startswith("n=")), key=lambda r: r["robots"])
+    if base:
+        ax.plot([r["robots"] for r in base], [r["ns_per_robot_step_cpu"] for r in base], "x--",
+                color="black", label="NumPy baseline (random_walk)")
+    nbl = report.get("numpy_baseline")
+    if nbl:
+        ax.plot([nbl["robots"]], [1e9 / nbl["numpy_robot_steps_per_s_cpu"]], "kx", ms=9)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("robots (arena side 1.5 m * sqrt(n / 2))")
+    ax.set_ylabel("CPU ns per robot-step")
+    cpu = report.get("machine", {}).get("cpu_model", "")
+    ax.set_title(f"Engine cost per robot-step vs swarm size\n{cpu}", fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def main(argv: list[str] | None = None) -> Path:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("json", type=Path, nargs="?", default=Path("benchmarks/bench_scale.json"))
+    ap.add_argument("png", type=Path, nargs="?", default=Path("benchmarks/bench_scale.png"))
+    args = ap.parse_args(argv)
+    out = plot(json.loads(args.json.read_text()), args.png)
+    print(f"wrote {out}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
