@@ -224,14 +224,15 @@ N_PICK = 3
 N_PICK_EPITOPES = 3
 
 # ---- memory layout ---------------------------------------------------------------------------
-MEM_GOAL_HEADING = mo.MOTION_MEMORY        # world heading of the foraging goal (nan: none)
+MEM_GOAL_HEADING = mo.MOTION_MEMORY        # world heading of the foraging goal
 MEM_NEXT_STEER = mo.MOTION_MEMORY + 1      # step from which the detectors are read again
 MEM_WINNER = mo.MOTION_MEMORY + 2          # navigator antibody acting last step
 MEM_TURN_SIGN = mo.MOTION_MEMORY + 3       # side of the current avoidance episode (+1 left)
 MEM_PICK_WINNER = mo.MOTION_MEMORY + 4     # pick-up antibody acting last step
 MEM_GOAL_SECTOR = mo.MOTION_MEMORY + 5     # goal sector of this step (-1: none)
 MEM_GOAL_BEARING = mo.MOTION_MEMORY + 6    # goal bearing relative to the heading (rad)
-NAV = net.layout(N_NAV, N_NAV_EPITOPES, mo.MOTION_MEMORY + 7)
+MEM_HAS_FGOAL = mo.MOTION_MEMORY + 7       # 1 if MEM_GOAL_HEADING holds a foraging goal
+NAV = net.layout(N_NAV, N_NAV_EPITOPES, mo.MOTION_MEMORY + 8)
 PICK = net.layout(N_PICK, N_PICK_EPITOPES, NAV.end)
 N_MEMORY = PICK.end
 
@@ -282,8 +283,6 @@ def init_memory(params: NamedTuple, n_robots: int, n_memory: int = N_MEMORY) -> 
     for r in range(n_robots):
         net.write_network(m[r], NAV, M, P, rank, params.a_floor)
         net.write_network(m[r], PICK, Mp, Pp, rp, params.p_floor)
-    m[:, mo.MEM_TARGET] = np.nan   # first step adopts the current heading
-    m[:, MEM_GOAL_HEADING] = np.nan
     m[:, MEM_WINNER] = AB_STRAIGHT
     m[:, MEM_TURN_SIGN] = 1.0
     m[:, MEM_PICK_WINNER] = AB_IGNORE
@@ -309,10 +308,11 @@ def goal_sense(obs, memory, params, step):
             s = mo.sector_of_min_nonzero(obs, OBS_CONC)
         if s >= 0:
             memory[MEM_GOAL_HEADING] = wrap_angle(theta + mo.sector_centre(s, _SECTOR_STEP))
+            memory[MEM_HAS_FGOAL] = 1.0
         else:
-            memory[MEM_GOAL_HEADING] = math.nan
+            memory[MEM_HAS_FGOAL] = 0.0
         memory[MEM_NEXT_STEER] = step + max(1, round(params[_STEER] / obs[OBS_DT]))
-    if math.isnan(memory[MEM_GOAL_HEADING]):
+    if memory[MEM_HAS_FGOAL] == 0.0:
         memory[MEM_GOAL_SECTOR] = -1.0
         memory[MEM_GOAL_BEARING] = 0.0
         return
