@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> dict:
     report["canonical_full_run_wall_s"] = report["canonical"]["median_wall_s"]
     report["density"] = []
     for n in (10, 100, 1000):
-        steps = 60 if args.quick else max(100, 2_000_000 // n)
+        steps = 60 if args.quick else max(100, 400_000 // n)
         s = swarm.apply_overrides(swarm.constant_density_scenario(n, canonical),
                                   [f"time.limit_s={steps * canonical.time.dt!r}",
                                    "time.record_every_s=1e9"])
