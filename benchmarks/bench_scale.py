@@ -53,6 +53,7 @@ import swarm  # noqa: E402
 from benchmarks import numpy_baseline as nb  # noqa: E402
 from controllers import registry  # noqa: E402
 from controllers.api import params_to_array  # noqa: E402
+from swarm.params import steps_per  # noqa: E402
 from swarm.step import STATUS_FAULT, STATUS_OK, compiled_advance, python_advance  # noqa: E402
 
 SIZES = (2, 10, 100, 1000, 10000)
@@ -63,6 +64,7 @@ NAMED_LARGE = (10000, 100_000)
 HEAVY = "immune_amygdala_advisor"
 HEAVY_FALLBACK = ("immune_amygdala", "immune")  # measured instead, with a note, if absent
 
+REBUILD_EVERY_S = 60.0           # s, swarm.run's default record interval (grid rebuild cadence)
 TARGET_COST_RATIO = 3.0          # cost/robot-step at (10k, 100k) over (10, 490)
 TARGET_CANONICAL = 2_000_000     # robot-steps/s on one core
 TARGET_BASELINE_RATIO = 20.0     # engine over NumPy on the canonical scenario
@@ -133,17 +135,22 @@ def resolve(name: str) -> Any:
     return ctrl, ctrl.make_params()
 
 
-def step_world(world: swarm.World, ctrl: Any, params: Any, n_steps: int) -> tuple[float, float]:
-    """(cpu s, wall s) of ``n_steps`` steps of a built world, driven like ``swarm.run``
-    (chunks of one record interval, the puck grid rebuilt between chunks on overflow)
-    but without recording."""
+def step_world(world: swarm.World, ctrl: Any, params: Any, n_steps: int
+               ) -> tuple[float, float, int]:
+    """(cpu s, wall s, overflowed-grid rebuilds) of ``n_steps`` steps of a built world.
+
+    Driven like ``swarm.run`` (chunks of one default record interval, the puck
+    grid rebuilt between chunks on overflow) but without recording."""
     n = world.robots.xy.shape[0]
     memory = np.ascontiguousarray(ctrl.init_memory(params, n), dtype=np.float64)
     cparams = params_to_array(params)
     loop = compiled_advance(world.wp, world.robots, world.pucks, world.obst, world.pgrid,
                             world.rgrid, world.scratch) if ctrl.compiled else None
-    chunk = int(world.wp.record_steps)
+    # swarm.run rebuilds an overflowed puck grid between record intervals; keep that
+    # cadence (the default 60 s) even though this driver records nothing
+    chunk = steps_per(REBUILD_EVERY_S, world.wp.dt)
     status = world.scratch.status
+    rebuilds = 0
     c0, w0 = time.thread_time(), time.perf_counter()
     step = 0
     while step < n_steps:
@@ -158,9 +165,10 @@ def step_world(world: swarm.World, ctrl: Any, params: Any, n_steps: int) -> tupl
                                f"step {status[3]} (code {status[2]})")
         if world.pgrid.shape[2] != 0:
             world.rebuild_puck_grid()
+            rebuilds += 1
         if status[0] != STATUS_OK:
             break
-    return time.thread_time() - c0, time.perf_counter() - w0
+    return time.thread_time() - c0, time.perf_counter() - w0, rebuilds
 
 
 def warm_up(name: str) -> None:
@@ -179,22 +187,24 @@ def measure_point(scenario: swarm.Scenario, name: str, budget: int, max_s: float
     construct_s = time.perf_counter() - c0
     p = int(world.pucks.xy.shape[0])
     probe_steps = 3
-    probe_cpu, _ = step_world(world, ctrl, params, probe_steps)
+    probe_cpu, _, _ = step_world(world, ctrl, params, probe_steps)
     per_step = max(probe_cpu / probe_steps, 1e-9)
     steps = int(max(min_steps, min(budget // n, max_s / per_step)))
-    cpu, wall, builds = [], [], []
+    cpu, wall, builds, rebuilt = [], [], [], []
     for r in range(repeats):
         b0 = time.perf_counter()
         world = swarm.World(scenario, 1 + r)
         builds.append(time.perf_counter() - b0)
-        c, w = step_world(world, ctrl, params, steps)
+        c, w, nr = step_world(world, ctrl, params, steps)
         cpu.append(c)
         wall.append(w)
+        rebuilt.append(nr)
     mc, mw = statistics.median(cpu), statistics.median(wall)
     rs = n * steps
     return {"robots": n, "pucks": p, "grid_rows": scenario.pucks.grid_rows,
             "grid_cols": scenario.pucks.grid_cols, "arena_side_m": scenario.arena.width,
             "steps": steps, "repeats": repeats, "robot_steps": rs,
+            "puck_grid_overflow_rebuilds": rebuilt, "final_puck_cell_capacity": world.capacity,
             "construct_s": statistics.median([construct_s] + builds),
             "median_cpu_s": mc, "median_wall_s": mw, "all_cpu_s": cpu, "all_wall_s": wall,
             "robot_steps_per_s_cpu": rs / mc, "robot_steps_per_s_wall": rs / mw,
@@ -249,7 +259,7 @@ def baseline_compare(scenario: swarm.Scenario, steps: int, seeds: list[int]) -> 
     eng, npy, same = [], [], []
     for seed in seeds:
         w = swarm.World(scenario, seed)
-        eng.append(step_world(w, ctrl, params, steps))
+        eng.append(step_world(w, ctrl, params, steps)[:2])
         bw = nb.NumpyWorld(scenario, seed)
         c0, w0 = time.thread_time(), time.perf_counter()
         nb.run_steps(bw, ctrl, steps)
