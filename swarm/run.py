@@ -88,7 +88,8 @@ class World:
             obs=np.zeros((n, OBS_SIZE)), cmd=np.zeros((n, CMD_SIZE)),
             sector_geom=sector_geometry(SECTOR_CENTRES, wp.sector_half),
             sector_edges=edges, sector_lookup=lookup, ws=np.zeros((5, 6)),
-            cand=np.zeros(n, np.int64), events=np.zeros(N_EVENTS, np.int64),
+            cand=np.zeros(n, np.int64), near=np.zeros(max(p, 1), np.int64),
+            events=np.zeros(N_EVENTS, np.int64),
             status=np.zeros(4, np.int64))
         self.mask_ones = np.ones(n, np.int64)
         self.parent = np.zeros(p, np.int64)
@@ -101,7 +102,7 @@ class World:
         sc = self.scratch
         build_robot_grid(self.robots, self.rgrid, self.mask_ones)
         sense_all(step, self.wp, sc.sector_geom, sc.sector_edges, sc.sector_lookup, self.robots,
-                  self.pucks, self.obst, self.pgrid, self.rgrid, sc.obs, sc.ws)
+                  self.pucks, self.obst, self.pgrid, self.rgrid, sc.obs, sc.ws, sc.near)
         return sc.obs.copy()
 
     def act(self, cmd: np.ndarray) -> None:
@@ -111,7 +112,7 @@ class World:
         build_robot_grid(self.robots, self.rgrid, self.mask_ones)
         track_all(self.wp, self.robots, sc.cmd)
         move_all(self.wp, self.robots, self.obst, self.rgrid, sc.cand, sc.events, sc.status)
-        grip_all(self.wp, self.robots, self.pucks, self.pgrid, sc.cmd, sc.events)
+        grip_all(self.wp, self.robots, self.pucks, self.pgrid, sc.cmd, sc.events, sc.near)
         if self.pgrid.shape[2] != 0:
             self.rebuild_puck_grid()
 

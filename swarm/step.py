@@ -91,6 +91,7 @@ class Scratch(NamedTuple):
     sector_lookup: np.ndarray  # (B + 1,) int64 edge count -> sector
     ws: np.ndarray           # (5, 6) sector vectors of the current robot
     cand: np.ndarray         # (n,) int64 candidate robots of a move
+    near: np.ndarray         # (p,) int64 candidate pucks of a query
     events: np.ndarray       # (N_EVENTS,) int64 cumulative counters
     status: np.ndarray       # (4,) int64
 
@@ -236,7 +237,7 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
         step = step0 + s
         build_robot_grid(robots, rgrid, mask_ones)
         sense_all(step, wp, scratch.sector_geom, scratch.sector_edges, scratch.sector_lookup,
-                  robots, pucks, obst, pgrid, rgrid, obs, scratch.ws)
+                  robots, pucks, obst, pgrid, rgrid, obs, scratch.ws, scratch.near)
         for i in range(n):
             decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])
             f = check_command(cmd[i], wp.v_max, wp.omega_max)
@@ -248,7 +249,7 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
                 return done
         track_all(wp, robots, cmd)
         move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
-        grip_all(wp, robots, pucks, pgrid, cmd, scratch.events)
+        grip_all(wp, robots, pucks, pgrid, cmd, scratch.events, scratch.near)
         done += 1
         if status[0] != STATUS_OK:
             return done

@@ -166,6 +166,33 @@ def puck_grid_build(counts, items, slot, shape, cell, row_prefix, puck_xy, puck_
     return shape[2] == 0
 
 
+@njit(cache=True, _nrt=False)
+def pucks_around(x, y, reach, puck_holder, g_counts, g_items, g_shape, g_cell, out):
+    """Candidate floor pucks for a query of radius ``reach`` around (x, y).
+
+    Writes puck indices into ``out`` and returns how many: the pucks of the cells
+    the disc touches, or every floor puck when the grid has overflowed (exact,
+    slower, until the grid is rebuilt). Callers filter by exact distance; the
+    order of candidates is not defined, so callers break ties by puck index.
+    """
+    n = 0
+    if g_shape[2] != 0:
+        for q in range(puck_holder.shape[0]):
+            if puck_holder[q] < 0:
+                out[n] = q
+                n += 1
+        return n
+    nx = g_shape[0]
+    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, g_cell[0], nx, g_shape[1])
+    for cy in range(cy0, cy1 + 1):
+        for cx in range(cx0, cx1 + 1):
+            cc = cy * nx + cx
+            for a in range(g_counts[cc]):
+                out[n] = g_items[cc, a]
+                n += 1
+    return n
+
+
 # ---- CSR grid ------------------------------------------------------------------
 
 @njit(cache=True, _nrt=False)

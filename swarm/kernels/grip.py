@@ -21,7 +21,7 @@ import math
 from numba import njit
 
 from controllers.api import CMD_GRIP, GRIP_DROP, GRIP_PICK
-from swarm.kernels.grid import cell_range, puck_grid_insert, puck_grid_remove
+from swarm.kernels.grid import puck_grid_insert, puck_grid_remove, pucks_around
 from swarm.params import MODE_BECKERS
 
 EVENT_PICKUPS = 0
@@ -41,63 +41,33 @@ def _better(q, d2, level, best, best_d2, best_level):
 
 
 @njit(cache=True, _nrt=False)
-def find_scoopable(gx, gy, scoop_radius, puck_xy, puck_level, puck_holder, g_counts, g_items,
-                   g_shape, g_cell):
-    """The floor puck that fits the gripper at (gx, gy), or -1."""
+def find_scoopable(gx, gy, scoop_radius, puck_xy, puck_level, near, n_near):
+    """The candidate puck (of ``near[:n_near]``) that fits the gripper at (gx, gy), or -1."""
     lim2 = scoop_radius * scoop_radius
     best = -1
     best_d2 = math.inf
     best_level = -1
-    if g_shape[2] != 0:
-        for q in range(puck_xy.shape[0]):
-            if puck_holder[q] >= 0:
-                continue
-            dx = puck_xy[q, 0] - gx
-            dy = puck_xy[q, 1] - gy
-            d2 = dx * dx + dy * dy
-            if d2 <= lim2 and _better(q, d2, puck_level[q], best, best_d2, best_level):
-                best, best_d2, best_level = q, d2, puck_level[q]
-        return best
-    nx = g_shape[0]
-    cx0, cx1, cy0, cy1 = cell_range(gx, gy, scoop_radius, g_cell[0], nx, g_shape[1])
-    for cy in range(cy0, cy1 + 1):
-        for cx in range(cx0, cx1 + 1):
-            cc = cy * nx + cx
-            for a in range(g_counts[cc]):
-                q = g_items[cc, a]
-                dx = puck_xy[q, 0] - gx
-                dy = puck_xy[q, 1] - gy
-                d2 = dx * dx + dy * dy
-                if d2 <= lim2 and _better(q, d2, puck_level[q], best, best_d2, best_level):
-                    best, best_d2, best_level = q, d2, puck_level[q]
+    for a in range(n_near):
+        q = near[a]
+        dx = puck_xy[q, 0] - gx
+        dy = puck_xy[q, 1] - gy
+        d2 = dx * dx + dy * dy
+        if d2 <= lim2 and _better(q, d2, puck_level[q], best, best_d2, best_level):
+            best, best_d2, best_level = q, d2, puck_level[q]
     return best
 
 
 @njit(cache=True, _nrt=False)
-def stack_level(gx, gy, stack_dist, puck_xy, puck_level, puck_holder, g_counts, g_items,
-                g_shape, g_cell):
+def stack_level(gx, gy, stack_dist, puck_xy, puck_level, near, n_near):
     """Level a puck put down at (gx, gy) takes: 1 + top of the pucks it overlaps, or 0."""
     lim2 = stack_dist * stack_dist
     top = -1
-    if g_shape[2] != 0:
-        for q in range(puck_xy.shape[0]):
-            if puck_holder[q] < 0:
-                dx = puck_xy[q, 0] - gx
-                dy = puck_xy[q, 1] - gy
-                if dx * dx + dy * dy < lim2 and puck_level[q] > top:
-                    top = puck_level[q]
-        return top + 1
-    nx = g_shape[0]
-    cx0, cx1, cy0, cy1 = cell_range(gx, gy, stack_dist, g_cell[0], nx, g_shape[1])
-    for cy in range(cy0, cy1 + 1):
-        for cx in range(cx0, cx1 + 1):
-            cc = cy * nx + cx
-            for a in range(g_counts[cc]):
-                q = g_items[cc, a]
-                dx = puck_xy[q, 0] - gx
-                dy = puck_xy[q, 1] - gy
-                if dx * dx + dy * dy < lim2 and puck_level[q] > top:
-                    top = puck_level[q]
+    for a in range(n_near):
+        q = near[a]
+        dx = puck_xy[q, 0] - gx
+        dy = puck_xy[q, 1] - gy
+        if dx * dx + dy * dy < lim2 and puck_level[q] > top:
+            top = puck_level[q]
     return top + 1
 
 
@@ -113,11 +83,12 @@ def _pick(i, q, gx, gy, robots, pucks, pgrid):
 
 
 @njit(cache=True, _nrt=False)
-def _drop_all(i, gx, gy, wp, robots, pucks, pgrid):
+def _drop_all(i, gx, gy, wp, robots, pucks, pgrid, near):
     for a in range(robots.holding[i]):
         q = robots.held[i, a]
-        lvl = stack_level(gx, gy, wp.stack_dist, pucks.xy, pucks.level, pucks.holder,
-                          pgrid.counts, pgrid.items, pgrid.shape, pgrid.cell)
+        n_near = pucks_around(gx, gy, wp.stack_dist, pucks.holder, pgrid.counts, pgrid.items,
+                              pgrid.shape, pgrid.cell, near)
+        lvl = stack_level(gx, gy, wp.stack_dist, pucks.xy, pucks.level, near, n_near)
         pucks.holder[q] = -1
         pucks.level[q] = lvl
         pucks.xy[q, 0] = gx
@@ -129,8 +100,11 @@ def _drop_all(i, gx, gy, wp, robots, pucks, pgrid):
 
 
 @njit(cache=True, _nrt=False)
-def grip_all(wp, robots, pucks, pgrid, cmd, events):
-    """The 'grip' stage for every robot in index order; held pucks ride at the gripper."""
+def grip_all(wp, robots, pucks, pgrid, cmd, events, near):
+    """The 'grip' stage for every robot in index order; held pucks ride at the gripper.
+
+    near (n_pucks,) is a scratch buffer for candidate pucks.
+    """
     beckers = wp.gripper_mode == MODE_BECKERS
     cap = int(wp.capacity)
     xy = robots.xy
@@ -151,19 +125,20 @@ def grip_all(wp, robots, pucks, pgrid, cmd, events):
         grip_event[i] = 0
         want = beckers or (cmd[i, CMD_GRIP] == GRIP_PICK and holding[i] < cap)
         if want:
-            q = find_scoopable(gx, gy, wp.scoop_radius, puck_xy, level, holder, g_counts,
-                               g_items, g_shape, g_cell)
+            n_near = pucks_around(gx, gy, wp.scoop_radius, holder, g_counts, g_items, g_shape,
+                                  g_cell, near)
+            q = find_scoopable(gx, gy, wp.scoop_radius, puck_xy, level, near, n_near)
             if q >= 0:
                 if holding[i] < cap:
                     _pick(i, q, gx, gy, robots, pucks, pgrid)
                     events[EVENT_PICKUPS] += 1
                 else:  # Beckers: one more than the scoop holds -> leave them all here
-                    _drop_all(i, gx, gy, wp, robots, pucks, pgrid)
+                    _drop_all(i, gx, gy, wp, robots, pucks, pgrid, near)
                     grip_event[i] = 1
                     events[EVENT_RELEASES] += 1
                     events[EVENT_DROPS] += 1
         elif not beckers and cmd[i, CMD_GRIP] == GRIP_DROP and holding[i] > 0:
-            _drop_all(i, gx, gy, wp, robots, pucks, pgrid)
+            _drop_all(i, gx, gy, wp, robots, pucks, pgrid, near)
             events[EVENT_DROPS] += 1
         for a in range(holding[i]):
             q = held[i, a]

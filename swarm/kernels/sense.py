@@ -42,7 +42,7 @@ from swarm.kernels.collide import (
     sector_hits_walls,
 )
 from swarm.kernels.conc import concentration_counts, concentration_counts_grid
-from swarm.kernels.grid import cell_range
+from swarm.kernels.grid import cell_range, pucks_around
 from swarm.kernels.kinematics import wrap_angle
 
 N_SECTORS = 5
@@ -153,81 +153,53 @@ def ir_bits(i, x, y, ws, reach, radius, width, height, circles, rects, robot_xy,
 
 
 @njit(cache=True, _nrt=False)
-def puck_ahead(x, y, c, s, wp, puck_xy, puck_holder, g_counts, g_items, g_shape, g_cell):
-    """(count, nearest) of floor pucks ahead of the gripper (SPEC §1 'puck ahead').
+def puck_ahead(x, y, c, s, wp, puck_xy, near, n_near):
+    """(count, nearest) of the candidate pucks ``near[:n_near]`` that are ahead.
 
     A puck is ahead when its centre is within ``ahead_cos`` of the heading and
-    at a distance from the robot centre in ``[R, gripper_offset + ahead_reach]``.
-    The nearest is the smallest distance, ties to the lowest index.
+    at a distance from the robot centre in ``[R, gripper_offset + ahead_reach]``
+    (SPEC §1 'puck ahead'). The nearest is the smallest distance, ties to the
+    lowest index.
     """
     rmin = wp.robot_radius
     rmax = wp.gripper_offset + wp.ahead_reach
     count = 0
     best = -1
     best_d = math.inf
-    if g_shape[2] != 0:  # overflowed grid: scan every puck, exact
-        for p in range(puck_xy.shape[0]):
-            if puck_holder[p] >= 0:
-                continue
-            count, best, best_d = _ahead_one(p, x, y, c, s, rmin, rmax, wp.ahead_cos, puck_xy,
-                                             count, best, best_d)
-        return count, best
-    nx = g_shape[0]
-    cx0, cx1, cy0, cy1 = cell_range(x, y, rmax, g_cell[0], nx, g_shape[1])
-    for cy in range(cy0, cy1 + 1):
-        for cx in range(cx0, cx1 + 1):
-            cc = cy * nx + cx
-            for a in range(g_counts[cc]):
-                count, best, best_d = _ahead_one(g_items[cc, a], x, y, c, s, rmin, rmax,
-                                                 wp.ahead_cos, puck_xy, count, best, best_d)
+    for a in range(n_near):
+        p = near[a]
+        dx = puck_xy[p, 0] - x
+        dy = puck_xy[p, 1] - y
+        d = math.sqrt(dx * dx + dy * dy)
+        if d < rmin or d > rmax or (c * dx + s * dy) < wp.ahead_cos * d:
+            continue
+        count += 1
+        if d < best_d or (d == best_d and p < best):
+            best = p
+            best_d = d
     return count, best
 
 
 @njit(cache=True, _nrt=False)
-def _ahead_one(p, x, y, c, s, rmin, rmax, ahead_cos, puck_xy, count, best, best_d):
-    dx = puck_xy[p, 0] - x
-    dy = puck_xy[p, 1] - y
-    d = math.sqrt(dx * dx + dy * dy)
-    if d < rmin or d > rmax or (c * dx + s * dy) < ahead_cos * d:
-        return count, best, best_d
-    if d < best_d or (d == best_d and p < best):
-        return count + 1, p, d
-    return count + 1, best, best_d
-
-
-@njit(cache=True, _nrt=False)
-def pucks_near(px, py, dist, puck_xy, puck_holder, g_counts, g_items, g_shape, g_cell):
-    """Number of floor pucks with centre within ``dist`` of (px, py)."""
+def pucks_within(px, py, dist, puck_xy, near, n_near):
+    """How many of the candidate pucks ``near[:n_near]`` lie within ``dist`` of (px, py)."""
     n = 0
     d2 = dist * dist
-    if g_shape[2] != 0:
-        for q in range(puck_xy.shape[0]):
-            if puck_holder[q] < 0:
-                dx = puck_xy[q, 0] - px
-                dy = puck_xy[q, 1] - py
-                if dx * dx + dy * dy <= d2:
-                    n += 1
-        return n
-    nx = g_shape[0]
-    cx0, cx1, cy0, cy1 = cell_range(px, py, dist, g_cell[0], nx, g_shape[1])
-    for cy in range(cy0, cy1 + 1):
-        for cx in range(cx0, cx1 + 1):
-            cc = cy * nx + cx
-            for a in range(g_counts[cc]):
-                q = g_items[cc, a]
-                dx = puck_xy[q, 0] - px
-                dy = puck_xy[q, 1] - py
-                if dx * dx + dy * dy <= d2:
-                    n += 1
+    for a in range(n_near):
+        q = near[a]
+        dx = puck_xy[q, 0] - px
+        dy = puck_xy[q, 1] - py
+        if dx * dx + dy * dy <= d2:
+            n += 1
     return n
 
 
 @njit(cache=True, _nrt=False)
-def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid, obs, ws):
-    """Fill one observation row per robot (the 'sense' stage). ws: (5, 6) scratch.
+def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid, obs, ws,
+              near):
+    """Fill one observation row per robot (the 'sense' stage).
 
-    Tuple fields are read into locals once: every attribute read of an array
-    inside the loop would cost an atomic reference-count pair.
+    ws (5, 6) and near (n_pucks,) are scratch buffers.
     """
     rxy = robots.xy
     rcs = robots.cs
@@ -270,13 +242,17 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
         if total > 0.0:
             for k in range(N_SECTORS):
                 obs[i, OBS_CONC + k] /= total
-        n_ahead, nearest = puck_ahead(x, y, c, s, wp, puck_xy, holder, g_counts, g_items,
-                                      g_shape, g_cell)
+        reach = wp.gripper_offset + wp.ahead_reach
+        n_near = pucks_around(x, y, reach, holder, g_counts, g_items, g_shape, g_cell, near)
+        n_ahead, nearest = puck_ahead(x, y, c, s, wp, puck_xy, near, n_near)
         obs[i, OBS_PUCK_AHEAD] = n_ahead
         if nearest >= 0:
-            obs[i, OBS_CLUSTER_AHEAD] = pucks_near(puck_xy[nearest, 0], puck_xy[nearest, 1],
-                                                   wp.cluster_dist, puck_xy, holder, g_counts,
-                                                   g_items, g_shape, g_cell)
+            qx = puck_xy[nearest, 0]
+            qy = puck_xy[nearest, 1]
+            n_near = pucks_around(qx, qy, wp.cluster_dist, holder, g_counts, g_items, g_shape,
+                                  g_cell, near)
+            obs[i, OBS_CLUSTER_AHEAD] = pucks_within(qx, qy, wp.cluster_dist, puck_xy, near,
+                                                     n_near)
         else:
             obs[i, OBS_CLUSTER_AHEAD] = 0.0
         obs[i, OBS_HOLDING] = holding[i]
