@@ -44,7 +44,7 @@ class AmygdalaFields(NamedTuple):
     gamma_decay: float = 0.05          # 1/s, decay rate (memory time constant 20 s) [default]
     w_obstacle: float = 1.0            # stimulation per fraction of IR bits set [default]
     w_blocked: float = 0.5             # stimulation of a clipped move [default]
-    w_progress: float = 0.3            # stimulation of no progress near an obstacle [default]
+    w_progress: float = 0.0            # stimulation of no progress near an obstacle [default]
     gamma_low: float = 0.2             # goal stimulation x(1 - gamma) from here [default]
     gamma_mid: float = 0.5             # goal stimulation off from here [default]
     gamma_high: float = 0.8            # goal stimulation reversed from here [default]

@@ -5,7 +5,9 @@ Georgieva 2004]:
 
 1. an obstacle in a sector -> turn away by a random angle;
 2. empty gripper -> keep the gripper ready to scoop (the world scoops a puck
-   only when it fits the U);
+   only when it fits the U) while cruising forward: not during the on-the-spot
+   turns of rules 1 and 3, where the sweeping gripper would take pucks out of
+   the cluster just fed (docs/models.md §1);
 3. holding and a puck ahead -> put it down, back off, turn by a random angle
    (in Beckers mode the scoop releases by itself and raises the grip event,
    which triggers the same back-off);

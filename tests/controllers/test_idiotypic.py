@@ -33,11 +33,14 @@ def test_integrate_matches_the_written_out_equation():
     P = rng.uniform(0, 1, (n, n_ag))
     net.write_network(row, lay, M, P, np.zeros(n), 0.2)
     row[lay.A:lay.A + n] = [0.1, -0.5, 1.0, 0.3]
+    row[lay.a:lay.a + n] = 1.0 / (1.0 + np.exp(0.5 - row[lay.A:lay.A + n]))  # the invariant
     row[lay.gain:lay.gain + n] = [1.0, 0.5, -1.0, 1.0]
     g = np.array([1.0, 0.0, 1.0])
     row[lay.g:lay.g + n_ag] = g
     A0 = row[lay.A:lay.A + n].copy()
-    net.integrate(row, n, n_ag, lay.A, lay.a, lay.M, lay.P, lay.gain, lay.g, lay.m,
+    np.testing.assert_allclose(net.net_matrix(row, lay.M, n), M.T - M, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(net.dense(row, lay.P, (n, n_ag)), P)
+    net.integrate(row, n, lay.A, lay.a, lay.M, lay.P, lay.gain, lay.g, lay.m, lay.acc,
                   2.0, 3.0, 1.0, 0.1, 3, -1.0, 3.0)
     want = _euler_reference(A0, M, P, g, np.array([1.0, 0.5, -1.0, 1.0]), 2.0, 3.0, 1.0, 0.1, 3,
                             -1.0, 3.0)

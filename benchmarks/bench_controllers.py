@@ -1,0 +1,83 @@
+"""Speed of every built-in controller on the canonical scenario (robot-steps per CPU second).
+
+    python benchmarks/bench_controllers.py [--repeats 5] [--limit-s 3600] [--out FILE.json]
+
+Each controller runs the canonical task (SPEC §1) from the same seeds after
+one warm-up run (compilation or cache load excluded); a run's rate is
+n_steps * n_robots / CPU time of ``swarm.run`` (``time.process_time``), and
+the reported figure is the median over the repeats. The JSON also carries
+the machine (platform, CPU count, load average, Python, numpy, numba) and the
+ratio of each controller to random_walk; the acceptance bar of issue 3 is
+``immune_amygdala_advisor`` >= 0.5 x random_walk.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+
+import numba
+import numpy as np
+
+import swarm
+from controllers import registry
+
+CONTROLLERS = ("random_walk", "concentration", "immune", "immune_amygdala",
+               "immune_amygdala_advisor")
+SEEDS = (11, 12, 13, 14, 15, 16, 17, 18, 19, 20)
+
+
+def measure(name: str, scenario: swarm.Scenario, repeats: int) -> dict:
+    swarm.run(scenario, name, seed=SEEDS[0])          # warm-up: load or compile
+    rates, steps = [], []
+    for r in range(repeats):
+        t0 = time.process_time()
+        res = swarm.run(scenario, name, seed=SEEDS[r % len(SEEDS)])
+        cpu = time.process_time() - t0
+        n = res.n_steps * scenario.robots.count
+        rates.append(n / cpu)
+        steps.append(n)
+    return {"median_robot_steps_per_cpu_s": statistics.median(rates),
+            "rates": rates, "robot_steps": steps}
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--limit-s", type=float, default=3600.0,
+                    help="simulated time limit per run (s); a run may end earlier when done")
+    ap.add_argument("--out", default=None, help="JSON file (default: print only)")
+    args = ap.parse_args(argv)
+    scenario = swarm.apply_overrides(swarm.canonical_scenario(), [f"time.limit_s={args.limit_s}"])
+    results = {name: measure(name, scenario, args.repeats) for name in CONTROLLERS}
+    base = results["random_walk"]["median_robot_steps_per_cpu_s"]
+    for r in results.values():
+        r["ratio_to_random_walk"] = r["median_robot_steps_per_cpu_s"] / base
+    report = {
+        "benchmark": "bench_controllers", "scenario": "canonical",
+        "time_limit_s": args.limit_s, "repeats": args.repeats,
+        "machine": {"platform": platform.platform(), "processor": platform.processor(),
+                    "cpu_count": os.cpu_count(), "load_average": os.getloadavg(),
+                    "python": sys.version.split()[0], "numpy": np.__version__,
+                    "numba": numba.__version__},
+        "controllers": results,
+        "advisor_vs_random_walk": results["immune_amygdala_advisor"]["ratio_to_random_walk"],
+        "registry_names": registry.names(),
+    }
+    for name, r in results.items():
+        print(f"{name:<25} {r['median_robot_steps_per_cpu_s'] / 1e6:7.3f} M robot-steps/s  "
+              f"x{r['ratio_to_random_walk']:.2f}")
+    if args.out:
+        with open(args.out, "w") as fh:
+            json.dump(report, fh, indent=2)
+        print(f"written {args.out}")
+    return report
+
+
+if __name__ == "__main__":
+    main()
