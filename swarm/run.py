@@ -164,7 +164,7 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     world = World(scenario, seed)
     wp = world.wp
     n = world.robots.xy.shape[0]
-    memory = np.ascontiguousarray(ctrl.init_memory(params, n), dtype=np.float64)
+    memory = np.array(ctrl.init_memory(params, n), dtype=np.float64, order="C")  # own copy
     if memory.ndim != 2 or memory.shape[0] != n:
         raise ControllerError(f"controller {ctrl.name!r}: init_memory returned shape "
                               f"{memory.shape}, expected ({n}, n_memory)")

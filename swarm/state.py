@@ -137,11 +137,13 @@ def initial_state(s: Scenario, wp: WorldParams, seed: int) -> tuple[Robots, Puck
     n = s.robots.count
     cap = int(wp.capacity)
     robots = Robots(
-        xy=np.ascontiguousarray(poses[:, :2]), theta=poses[:, 2].copy(),
+        # np.array copies: a (1, 2) slice is already contiguous, and ascontiguousarray
+        # would hand back views that alias each other (found with one robot)
+        xy=np.array(poses[:, :2], order="C"), theta=np.array(poses[:, 2]),
         cs=np.ascontiguousarray(np.stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])], axis=1)),
         v=np.zeros(n), omega=np.zeros(n), holding=np.zeros(n, np.int64),
         held=np.full((n, cap), -1, np.int64), blocked=np.zeros(n, np.int64),
-        grip_event=np.zeros(n, np.int64), ref_xy=np.ascontiguousarray(poses[:, :2]),
+        grip_event=np.zeros(n, np.int64), ref_xy=np.array(poses[:, :2], order="C"),
         ref_theta=np.zeros(n), ref_valid=np.zeros(n, np.int64), path_length=np.zeros(n),
         min_clearance=np.full(n, np.inf))
     return robots, pucks, obst

@@ -57,3 +57,23 @@ def test_every_step_keeps_the_world_consistent(scenario, seed):
         assert ((holders >= 0) == (rec.puck_cluster[k] < 0)).all()
         floor = rec.puck_xy[k][holders < 0]
         assert (floor >= 0).all() and (floor[:, 0] <= W).all() and (floor[:, 1] <= H).all()
+
+
+def test_state_arrays_never_alias_one_another():
+    # with one robot a (1, 2) slice is contiguous: a view would let the tracker's
+    # reference point drag the robot through walls
+    for n in (1, 2):
+        s = swarm.apply_overrides(swarm.Scenario(), [f"robots.count={n}"])
+        w = swarm.World(s, 1)
+        arrays = list(w.robots) + list(w.pucks)
+        for a in range(len(arrays)):
+            for b in range(a + 1, len(arrays)):
+                assert not np.shares_memory(arrays[a], arrays[b]), (n, a, b)
+
+
+def test_one_robot_never_enters_a_wall_in_the_navigation_worlds():
+    for name in ("nav_wall_gap", "nav_u_trap", "nav_scattered"):
+        s = swarm.load_scenario(f"swarm/scenarios/{name}.toml", ["time.limit_s=300"])
+        for ctrl in ("immune", "random_walk"):
+            res = swarm.run(s, ctrl, seed=1001)
+            assert res.min_clearance[0] >= -EPS, (name, ctrl, res.min_clearance)
