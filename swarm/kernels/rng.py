@@ -22,7 +22,8 @@ STREAM_BECKERS_TURN = 3    # Beckers-mode back-off turn angle
 STREAM_SENSOR_NOISE = 4    # sensor noise (Khepera IR)
 STREAM_SEED_DERIVE = 5     # deriving run seeds from a root seed
 STREAM_GA = 6              # genetic algorithm draws (legged)
-STREAM_CONTROLLER = 100    # first id of the built-in controllers' block (100-199)
+STREAM_CONTROLLER = 100    # first id of the built-in controllers' block (100-199):
+#                            101 random_walk, 102 concentration, 103 the immune family
 STREAM_PLUGIN = 200        # first id free for plugins
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
