@@ -342,8 +342,8 @@ tracemalloc.stop()
 end = rss_kb()
 print(json.dumps({{"robots": s.robots.count, "pucks": s.pucks.grid_rows * s.pucks.grid_cols,
     "steps": res.n_steps, "run_wall_s": wall,
-    "rss_after_imports_mb": base['VmRSS'] / 1024, "peak_rss_before_run_mb": base_peak / 1024,
-    "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    "rss_after_imports_mb": base['VmRSS'] / 1024, "ru_maxrss_before_run_mb": base_peak / 1024,
+    "ru_maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     "rss_end_mb": end['VmRSS'] / 1024, "tracemalloc_peak_mb": peak / 2**20,
     "run_peak_rss_mb": end['VmHWM'] / 1024 if hwm_reset else None}}))
 """
@@ -354,7 +354,10 @@ def memory_run(n: int, steps: int, grid: tuple[int, int] | None) -> dict[str, An
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=ROOT)
     row = json.loads(out.stdout.strip().splitlines()[-1])
-    peak = row["run_peak_rss_mb"] if row["run_peak_rss_mb"] is not None else row["peak_rss_mb"]
+    # ru_maxrss survives execve, so it can report the parent's peak; VmHWM after a
+    # clear_refs reset is this process's own peak during the run
+    peak = row["run_peak_rss_mb"] if row["run_peak_rss_mb"] is not None else row["ru_maxrss_mb"]
+    row["peak_rss_mb"] = peak
     row["run_delta_mb"] = peak - row["rss_after_imports_mb"]
     return row
 

@@ -84,7 +84,7 @@ def to_cmd(rows: list[tuple[float, float, float, float]]) -> np.ndarray:
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(n_robots=st.integers(2, 6), side=st.floats(0.35, 1.5), n_pucks=st.integers(0, 40),
+@given(n_robots=st.integers(1, 6), side=st.floats(0.35, 1.5), n_pucks=st.integers(0, 40),
        seed=st.integers(0, 2**31), beckers=st.booleans(), goal=st.booleans(),
        data=st.data())
 def test_random_small_worlds_sense_and_step_like_the_engine(n_robots, side, n_pucks, seed,
@@ -104,9 +104,6 @@ def test_random_small_worlds_sense_and_step_like_the_engine(n_robots, side, n_pu
     drive(scenario, seed, [to_cmd(rows) for rows in steps])
 
 
-@pytest.mark.xfail(strict=True, reason="engine bug: with one robot, swarm.state.initial_state "
-                   "makes Robots.ref_xy a view of Robots.xy (np.ascontiguousarray of a (1, 2) "
-                   "view does not copy), so the tracker's reference advance moves the robot")
 def test_a_single_robot_steps_like_the_engine():
     scenario = build_scenario({"robots": {"count": 1}, "pucks": {"layout": "random", "count": 0}})
     drive(scenario, 0, [to_cmd([(MODE_HEADING, 0.0, 1.0, GRIP_KEEP)])] * 3)
