@@ -181,7 +181,8 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     finished = has_pucks and n_clusters == 1 and n_held == 0
     goal_reached = False
     while not finished and step < total_steps:
-        chunk = min(record_steps, total_steps - step)
+        next_record = (step // record_steps + 1) * record_steps
+        chunk = min(next_record, total_steps) - step
         args = (step, chunk, world.seed, wp, world.robots, world.pucks, world.obst,
                 world.pgrid, world.rgrid, world.scratch, memory, cparams, world.mask_ones)
         if loop is not None:

@@ -27,6 +27,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+import numpy as np
 import tomli_w
 
 
@@ -155,10 +156,14 @@ class Scenario(_Section):
             raise ValueError(f"robots.radius: {R} m does not fit the {w} x {h} m arena "
                              f"(needs < {min(w, h) / 2})")
         r = self.pucks.radius
-        for i, (x, y) in enumerate(puck_layout_points(self) or []):
-            if not (r <= x <= w - r and r <= y <= h - r):
-                raise ValueError(f"pucks: puck {i} at ({x:.4g}, {y:.4g}) lies outside the arena "
-                                 f"(centres must be within [{r}, {w - r}] x [{r}, {h - r}])")
+        pts = puck_layout_points(self)
+        if pts is not None and len(pts):
+            x, y = pts[:, 0], pts[:, 1]
+            bad = np.flatnonzero((x < r) | (x > w - r) | (y < r) | (y > h - r))
+            if bad.size:
+                i = int(bad[0])
+                raise ValueError(f"pucks: puck {i} at ({x[i]:.4g}, {y[i]:.4g}) lies outside the "
+                                 f"arena (centres must be within [{r}, {w - r}] x [{r}, {h - r}])")
         if self.robots.start_poses is not None:
             if len(self.robots.start_poses) != self.robots.count:
                 raise ValueError(f"robots.start_poses: {len(self.robots.start_poses)} poses "
@@ -176,20 +181,21 @@ def grid_spacing(s: Scenario) -> float:
     return min(s.arena.width / (s.pucks.grid_cols + 1), s.arena.height / (s.pucks.grid_rows + 1))
 
 
-def puck_layout_points(s: Scenario) -> list[tuple[float, float]] | None:
-    """Puck centres of the deterministic layouts (grid, custom); None for random."""
+def puck_layout_points(s: Scenario) -> np.ndarray | None:
+    """Puck centres ``(p, 2)`` of the deterministic layouts (grid, custom); None for random."""
     p = s.pucks
     if p.layout == "custom":
-        return [(float(x), float(y)) for x, y in (p.positions or [])]
+        return np.array(p.positions or [], np.float64).reshape(-1, 2)
     if p.layout == "random":
         return None
     d = grid_spacing(s)
-    x0 = s.arena.width / 2 - d * (p.grid_cols - 1) / 2
-    y0 = s.arena.height / 2 - d * (p.grid_rows - 1) / 2
     if d < 2 * p.radius:
         raise ValueError(f"pucks.grid_spacing: {d:.4g} m makes pucks overlap "
                          f"(needs >= {2 * p.radius} m, one puck diameter)")
-    return [(x0 + c * d, y0 + rr * d) for rr in range(p.grid_rows) for c in range(p.grid_cols)]
+    x0 = s.arena.width / 2 - d * (p.grid_cols - 1) / 2
+    y0 = s.arena.height / 2 - d * (p.grid_rows - 1) / 2
+    yy, xx = np.mgrid[0:p.grid_rows, 0:p.grid_cols]
+    return np.column_stack([x0 + xx.ravel() * d, y0 + yy.ravel() * d])
 
 
 # ---- validation errors with key paths and suggestions -------------------------

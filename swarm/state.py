@@ -31,6 +31,7 @@ class Robots(NamedTuple):
     grip_event: np.ndarray    # (n,) int64, scoop released       owner: grip
     ref_xy: np.ndarray        # (n, 2) m, Kanayama reference     owner: track
     ref_theta: np.ndarray     # (n,) rad                         owner: track
+    ref_cs: np.ndarray        # (n, 2) cos, sin of ref_theta      owner: track
     ref_valid: np.ndarray     # (n,) int64                       owner: track
     path_length: np.ndarray   # (n,) m travelled                 owner: move
     min_clearance: np.ndarray  # (n,) m to walls/obstacles        owner: move
@@ -124,11 +125,12 @@ def initial_state(s: Scenario, wp: WorldParams, seed: int) -> tuple[Robots, Puck
     if pts is None:
         puck_xy = _random_pucks(s, obst, seed)
     else:
-        puck_xy = np.array(pts, np.float64).reshape(-1, 2)
-        for k, (x, y) in enumerate(puck_xy):
-            if not _obstacle_clear(x, y, s.pucks.radius, obst):
-                raise ScenarioError(f"pucks: puck {k} at ({x:.4g}, {y:.4g}) lies inside "
-                                    "a static obstacle")
+        puck_xy = pts
+        if len(obst.circles) or len(obst.rects):
+            for k, (x, y) in enumerate(puck_xy):
+                if not _obstacle_clear(x, y, s.pucks.radius, obst):
+                    raise ScenarioError(f"pucks: puck {k} at ({x:.4g}, {y:.4g}) lies inside "
+                                        "a static obstacle")
     p = puck_xy.shape[0]
     # Fortran order: x and y columns each contiguous, for the SIMD sensor loops
     pucks = Pucks(np.asfortranarray(puck_xy), np.zeros(p, np.int64),
@@ -144,6 +146,6 @@ def initial_state(s: Scenario, wp: WorldParams, seed: int) -> tuple[Robots, Puck
         v=np.zeros(n), omega=np.zeros(n), holding=np.zeros(n, np.int64),
         held=np.full((n, cap), -1, np.int64), blocked=np.zeros(n, np.int64),
         grip_event=np.zeros(n, np.int64), ref_xy=np.array(poses[:, :2], order="C"),
-        ref_theta=np.zeros(n), ref_valid=np.zeros(n, np.int64), path_length=np.zeros(n),
-        min_clearance=np.full(n, np.inf))
+        ref_theta=np.zeros(n), ref_cs=np.zeros((n, 2)), ref_valid=np.zeros(n, np.int64),
+        path_length=np.zeros(n), min_clearance=np.full(n, np.inf))
     return robots, pucks, obst

@@ -11,7 +11,8 @@
         move    exact arc, clipped against walls/obstacles/robots kernels/collide.py
         grip    scoop / put down / Beckers release; held pucks follow
                                                                    kernels/grip.py
-        step += 1; stop early on a controller fault or a reached goal
+        step += 1; stop early on a controller fault, a reached goal, or a
+                   full puck-grid cell (the caller grows the grid and goes on)
     record      every `record_steps` steps, by the caller           swarm/run.py
 
 ``advance`` runs the whole pipeline in machine code. It takes the
@@ -132,6 +133,7 @@ def track_all(wp, robots, cmd):
     cs = robots.cs
     ref_xy = robots.ref_xy
     ref_theta = robots.ref_theta
+    ref_cs = robots.ref_cs
     ref_valid = robots.ref_valid
     rv = robots.v
     romega = robots.omega
@@ -151,10 +153,13 @@ def track_all(wp, robots, cmd):
             if ref_valid[i] == 0 or ref_theta[i] != th_d or lead2 > wp.max_lead * wp.max_lead:
                 ref_xy[i, 0] = x
                 ref_xy[i, 1] = y
-                ref_theta[i] = th_d
+                if ref_valid[i] == 0 or ref_theta[i] != th_d:
+                    ref_theta[i] = th_d
+                    ref_cs[i, 0] = math.cos(th_d)   # cached: the heading changes rarely
+                    ref_cs[i, 1] = math.sin(th_d)
                 ref_valid[i] = 1
-            cr = math.cos(th_d)
-            sr = math.sin(th_d)
+            cr = ref_cs[i, 0]
+            sr = ref_cs[i, 1]
             v, w = kanayama_cs(x, y, cs[i, 0], cs[i, 1], ref_xy[i, 0], ref_xy[i, 1], cr, sr,
                                v_r, 0.0, wp.k_x, wp.k_y, wp.k_theta)
             ref_xy[i, 0] += v_r * wp.dt * cr
@@ -251,8 +256,8 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
         move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
         grip_all(wp, robots, pucks, pgrid, cmd, scratch.events, scratch.near)
         done += 1
-        if status[0] != STATUS_OK:
-            return done
+        if status[0] != STATUS_OK or pgrid.shape[2] != 0:
+            return done  # a fault, a reached goal, or a full grid cell to be grown
     return done
 
 
