@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import time
@@ -104,7 +105,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     result = {
         "machine": {"python": platform.python_version(), "platform": platform.platform(),
-                    "processor": platform.processor()},
+                    "cpus": os.cpu_count(), "load_average_1_5_15min": os.getloadavg()},
         "spec": {"physics_dt": spec.physics_dt, "servo_dt": spec.servo_dt,
                  "control_dt": spec.control_dt, "episode_s": duration},
         "repeats": args.repeats,

@@ -48,11 +48,13 @@ import numpy as np
 from legged.evolve import evolve_runs, run_dir
 from legged.ga import GAParams
 from legged.quadruped import robot
+from legged.quadruped.draw import footfalls
 from swarm.kernels.rng import derive_seeds
 
 TUNING_SEEDS = (1,)                 # looked at while choosing sizes and thresholds
 REPORT_ROOT = 20080512              # root of the reported seeds
 WALK_FITNESS = 0.10                 # m x phase score: "walks" (docs/quadruped.md)
+FOOT_USED = 0.10                    # a foot is "used" if on the ground >= 10 % of the time
 CLAIM_SHARE = 0.87                  # [seed]
 CLAIM_GENERATION = 37               # [seed], stage-4 generations
 DESIGNS = ("staged", "single")
@@ -173,7 +175,11 @@ def main(out: str | Path, smoke: bool = False, populations: int = 10, pop_size: 
         t = time.perf_counter()
         evolve_runs("quadruped", design + suffix, seeds, out / design, ga=ga,
                     executor=executor, workers=workers, resume=resume)
-        wall[design] = time.perf_counter() - t
+        # evolution wall time, accumulated over interrupted/resumed calls
+        wall_file = out / design / "wall_s.json"
+        before = json.loads(wall_file.read_text())["wall_s"] if wall_file.exists() else 0.0
+        wall[design] = before + time.perf_counter() - t
+        wall_file.write_text(json.dumps({"wall_s": wall[design]}) + "\n")
 
     # ---- per-population results ---------------------------------------------
     rows, logs = [], {d: [] for d in DESIGNS}
@@ -185,6 +191,7 @@ def main(out: str | Path, smoke: bool = False, populations: int = 10, pop_size: 
             genome, active, task, c = load_champion(d / "champion.json")
             ep = robot.run(genome, active, task, 0)
             rep = robot.walk_report(ep, task, robot.task_spec(task))
+            stance = footfalls(ep).mean(axis=0)
             hit = first_walk(log)
             walk_stage = log[log[:, 0] == log[:, 0].max()]
             rows.append({
@@ -197,6 +204,8 @@ def main(out: str | Path, smoke: bool = False, populations: int = 10, pop_size: 
                 "final_fitness": c["fitness"], "replay_fitness": rep["fitness"],
                 "distance_m": rep["distance"], "phase_score": rep["phase_score"],
                 "fell": rep["fell"], "evaluations": int(log[-1, 2]),
+                "stance_share_LF_RF_LH_RH": " ".join(f"{v:.2f}" for v in stance),
+                "feet_used": int(np.sum(stance >= FOOT_USED)),
                 "walk_stage_generations": int(walk_stage.shape[0]),
             })
     with open(out / "results.csv", "w", newline="") as fh:
@@ -246,6 +255,7 @@ def main(out: str | Path, smoke: bool = False, populations: int = 10, pop_size: 
             "median_distance_m": float(np.median([r["distance_m"] for r in rs])),
             "median_phase_score": float(np.median([r["phase_score"] for r in rs])),
             "falls": int(sum(r["fell"] for r in rs)),
+            "four_footed_champions": int(sum(r["feet_used"] == 4 for r in rs)),
             "walk_stage_generations": rs[0]["walk_stage_generations"],
             "wall_s": wall[design]}
     s = summary["designs"]["staged"]
@@ -265,7 +275,17 @@ def main(out: str | Path, smoke: bool = False, populations: int = 10, pop_size: 
                    f"staged populations walked within {CLAIM_GENERATION} stage-4 generations "
                    f"(95 % CI {100 * lo:.0f}-{100 * hi:.0f} %): {side} than the claimed "
                    f"{100 * CLAIM_SHARE:.0f} %.")
+    b = summary["designs"]["single"]
+    verdict += (f" Same budget, single stage: {100 * b['walk_share']:.0f} % walked (median "
+                f"first walk after {b['median_walk_evaluations']} evaluations vs "
+                f"{s['median_walk_evaluations']} for staged, counting all stages), so this "
+                + ("run does NOT show an advantage of staging for walking."
+                   if b["walk_share"] >= s["walk_share"] else
+                   "run shows staging walking more often."))
+    best_stance = next(r["stance_share_LF_RF_LH_RH"] for r in staged
+                       if r["population"] == best["population"])
     summary.update(verdict=verdict, best_population=best["population"],
+                   best_stance_share=best_stance,
                    best_replay=replayed, replay_identical=identical,
                    transfer=transfer_rows, wall_s_total=time.perf_counter() - t0)
     (out / "manifest.json").write_text(json.dumps({
@@ -294,22 +314,27 @@ def write_summary(out: Path, summary: dict, curves: Path) -> None:
              "its only stage, so its generation counts start at the first generation.", "",
              "| design | walk share (95 % CI) | share by stage-4 gen 37 | median first-walk "
              "generation | median first-walk evaluations | median distance (m) | median "
-             "phase score | champion falls | wall (s) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "phase score | champion falls | champions using 4 feet | wall (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for design, s in summary["designs"].items():
         lo, hi = s["walk_share_ci95"]
         lines.append(
             f"| {design} | {100 * s['walk_share']:.0f} % ({100 * lo:.0f}-{100 * hi:.0f}) | "
             f"{100 * s['walk_share_by_gen37']:.0f} % | {s['median_walk_generation']} | "
             f"{s['median_walk_evaluations']} | {s['median_distance_m']:.3f} | "
-            f"{s['median_phase_score']:.2f} | {s['falls']} | {s['wall_s']:.0f} |")
+            f"{s['median_phase_score']:.2f} | {s['falls']} | {s['four_footed_champions']} | "
+            f"{s['wall_s']:.0f} |")
     lines += ["", f"**Verdict (SPEC §7, 'walking after 37 generations in ~87 % of "
               f"populations'):** {summary['verdict']}", "",
               f"Best staged walker: population {summary['best_population']}; replay from "
               f"champion.json reproduces its recorded fitness exactly: "
               f"{summary['replay_identical']} (fitness "
               f"{summary['best_replay']['fitness']:.4f}, distance "
-              f"{summary['best_replay'].get('distance', float('nan')):.3f} m).", "",
+              f"{summary['best_replay'].get('distance', float('nan')):.3f} m; share of time "
+              f"each foot LF RF LH RH is on the ground: {summary['best_stance_share']}).", "",
+              f"'Champions using 4 feet': feet on the ground at least {100 * FOOT_USED:.0f} % "
+              "of the replayed episode. 'wall (s)' is the evolution's wall time on the "
+              "shared 2-core machine.", "",
               "## Transfer: the best walker in perturbed worlds", "",
               "| world | episodes | distance (m) | phase score | fitness | falls | walks |",
               "|---|---|---|---|---|---|---|"]
