@@ -54,6 +54,7 @@ from controllers.api import (
     OBS_GOAL_BEARING,
     OBS_GOAL_DISTANCE,
     OBS_GRIP_EVENT,
+    OBS_GRIP_MODE,
     OBS_HAS_GOAL,
     OBS_HOLDING,
     OBS_IR,
@@ -346,6 +347,7 @@ class NumpyWorld:
         obs[:, OBS_V_MAX] = wp.v_max
         obs[:, OBS_OMEGA_MAX] = wp.omega_max
         obs[:, OBS_SECTOR_HALF] = wp.sector_half
+        obs[:, OBS_GRIP_MODE] = wp.gripper_mode
         if wp.has_goal != 0.0:
             gx = wp.goal_x - self.xy[:, 0]
             gy = wp.goal_y - self.xy[:, 1]

@@ -65,7 +65,8 @@ OBS_DT = 24              # s, time step
 OBS_V_MAX = 25           # m/s
 OBS_OMEGA_MAX = 26       # rad/s
 OBS_SECTOR_HALF = 27     # rad, half-width of one sensor sector
-OBS_SIZE = 28
+OBS_GRIP_MODE = 28       # 0: the gripper obeys commands (Tsankova); 1: Beckers' threshold scoop
+OBS_SIZE = 29
 
 N_SECTORS = 5
 #: Sector centres relative to the heading, S1 .. S5 (rad).
@@ -229,3 +230,4 @@ def _synthetic_obs(obs: np.ndarray, seed: int, robot: int, step: int, rng: Any) 
     obs[OBS_V_MAX] = 0.1
     obs[OBS_OMEGA_MAX] = 2.0
     obs[OBS_SECTOR_HALF] = math.radians(18.0)
+    obs[OBS_GRIP_MODE] = 1.0 if u[1] < 0.2 else 0.0

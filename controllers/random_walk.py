@@ -9,8 +9,8 @@ Georgieva 2004]:
    turns of rules 1 and 3, where the sweeping gripper would take pucks out of
    the cluster just fed (docs/models.md §1);
 3. holding and a puck ahead -> put it down, back off, turn by a random angle
-   (in Beckers mode the scoop releases by itself and raises the grip event,
-   which triggers the same back-off);
+   in Beckers mode (``obs[OBS_GRIP_MODE] == 1``) the scoop collects and
+   releases by itself, and its grip event triggers the same back-off;
 4. otherwise go straight, changing heading by a random angle every
    ``wander_period_s`` seconds.
 """
@@ -31,6 +31,7 @@ from controllers.api import (
     GRIP_PICK,
     OBS_DT,
     OBS_GRIP_EVENT,
+    OBS_GRIP_MODE,
     OBS_HOLDING,
     OBS_IR,
     OBS_PUCK_AHEAD,
@@ -107,7 +108,9 @@ def decide(obs, memory, params, seed, robot, step, out):
     ir = obs[OBS_IR:OBS_IR + 5]
     obstacle = ir[0] + ir[1] + ir[2] + ir[3] + ir[4] > 0.0
     grip = GRIP_KEEP
-    if obs[OBS_GRIP_EVENT] > 0.0 or (obs[OBS_HOLDING] > 0.0 and obs[OBS_PUCK_AHEAD] > 0.0):
+    beckers = obs[OBS_GRIP_MODE] == 1.0
+    if obs[OBS_GRIP_EVENT] > 0.0 or \
+            (not beckers and obs[OBS_HOLDING] > 0.0 and obs[OBS_PUCK_AHEAD] > 0.0):
         # rule 3 (and Beckers' release): put down, back off, random turn
         grip = GRIP_DROP
         u = rng.uniform(seed, STREAM, robot, step, 0)

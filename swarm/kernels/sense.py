@@ -21,6 +21,7 @@ from controllers.api import (
     OBS_GOAL_BEARING,
     OBS_GOAL_DISTANCE,
     OBS_GRIP_EVENT,
+    OBS_GRIP_MODE,
     OBS_HAS_GOAL,
     OBS_HOLDING,
     OBS_IR,
@@ -268,6 +269,7 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
         obs[i, OBS_V_MAX] = wp.v_max
         obs[i, OBS_OMEGA_MAX] = wp.omega_max
         obs[i, OBS_SECTOR_HALF] = wp.sector_half
+        obs[i, OBS_GRIP_MODE] = wp.gripper_mode
         if wp.has_goal != 0.0:
             gx = wp.goal_x - x
             gy = wp.goal_y - y
