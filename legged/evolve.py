@@ -263,7 +263,9 @@ def evolve(robot: str, protocol: str, seed: int, out_dir: str | Path,
         champions = [(arr["champions"][i].copy(), float(arr["champion_fitness"][i]))
                      for i in range(arr["champions"].shape[0])]
         log = [list(r) for r in arr["log"]]
-        if k < len(stages):
+        # generation 0 means stage k has not started: its GA state is built from the
+        # champion below, not from the arrays, which hold the finished stage's state
+        if k < len(stages) and int(meta["generation"]) > 0:
             state = GAState(arr["population"].copy(), int(meta["generation"]),
                             int(stage_seeds[k]), arr["base"].copy(),
                             arr["mask"].astype(np.bool_), arr["best_genome"].copy(),

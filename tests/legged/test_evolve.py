@@ -26,6 +26,19 @@ def test_interrupted_and_resumed_run_equals_a_straight_run_byte_for_byte(tmp_pat
         assert filecmp.cmp(tmp_path / "a" / f, tmp_path / "b" / f, shallow=False), f
 
 
+@pytest.mark.parametrize("stops", [(2,), (2, 2), (4,)])
+def test_a_run_stopped_exactly_at_a_stage_boundary_resumes_like_a_straight_run(tmp_path, stops):
+    stages = toy.stages("staged", 2)   # 2 generations per stage: stop 2 ends stage 0
+    a = evolve("toy", "staged", 5, tmp_path / "a", stages=stages)
+    for stop in stops:
+        evolve("toy", "staged", 5, tmp_path / "b", stages=stages, resume=True,
+               max_generations=stop)
+    b = evolve("toy", "staged", 5, tmp_path / "b", stages=stages, resume=True)
+    assert b.finished and np.array_equal(a.champion, b.champion)
+    for f in FILES:
+        assert filecmp.cmp(tmp_path / "a" / f, tmp_path / "b" / f, shallow=False), f
+
+
 def test_process_executor_gives_the_same_result_as_serial(tmp_path):
     a = evolve("toy", "staged", 4, tmp_path / "a", stages=toy.stages("staged", 2))
     b = evolve("toy", "staged", 4, tmp_path / "b", stages=toy.stages("staged", 2),
