@@ -106,7 +106,8 @@ def bench_memory(tmp: Path, runs: int) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=100,
-                    help="runs of the speed benchmark (a study-sized batch: pool start-up is amortised)")
+                    help="runs of the speed benchmark (a study-sized batch amortises pool "
+                    "start-up)")
     ap.add_argument("--limit-s", type=float, default=8 * 3600.0, help="time limit of those runs")
     ap.add_argument("--memory-runs", type=int, default=1000)
     ap.add_argument("--out", type=Path, default=None, help="JSON file (default: stdout only)")
