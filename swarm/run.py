@@ -3,7 +3,9 @@
 ``run(scenario, controller, seed)`` builds the world, hands the compiled
 pipeline of ``swarm.step`` chunks of ``record_steps`` steps, and between
 chunks labels the clusters, stores a record and checks the end condition:
-the first record with all pucks in one cluster and none held (SPEC §1), a
+the first record with all pucks in one cluster and none held (SPEC §1; in
+Beckers mode the scoop pushes its pucks along the floor, so they count in the
+clusters where they lie and need not be released first), a
 reached goal (navigation), or the time limit (censored).
 """
 
@@ -22,7 +24,7 @@ from swarm.kernels.clusters import label_clusters
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
 from swarm.kernels.grip import N_EVENTS, grip_all
 from swarm.kernels.sense import sector_boundaries, sector_geometry, sense_all
-from swarm.params import WorldParams, steps_per, world_params
+from swarm.params import MODE_BECKERS, WorldParams, steps_per, world_params
 from swarm.record import RecordBuffer, RunResult
 from swarm.scenario import Scenario
 from swarm.state import initial_state
@@ -94,6 +96,7 @@ class World:
         self.mask_ones = np.ones(n, np.int64)
         self.parent = np.zeros(p, np.int64)
         self.labels = np.full(p, -1, np.int64)
+        self.floor_all = np.full(p, -1, np.int64)
         self.sizes = np.zeros(p, np.int64)
         self.centroids = np.zeros((p, 2))
 
@@ -129,8 +132,11 @@ class World:
                                         self.pucks.xy.shape[0], self.capacity)
 
     def label(self) -> int:
+        """Label the clusters. A lifted puck (Tsankova's gripper) is in no cluster; a
+        puck in Beckers' scoop is pushed along the floor, so it counts where it lies."""
         c = self.cgrid
-        return int(label_clusters(self.pucks.xy, self.pucks.holder, self.wp.cluster_dist,
+        holder = self.floor_all if self.wp.gripper_mode == MODE_BECKERS else self.pucks.holder
+        return int(label_clusters(self.pucks.xy, holder, self.wp.cluster_dist,
                                   c.start, c.items, c.cell_of, c.fill, c.shape, c.cell,
                                   self.parent, self.labels, self.sizes, self.centroids))
 
@@ -177,8 +183,9 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
 
     buf = RecordBuffer()
     step = 0
+    beckers = wp.gripper_mode == MODE_BECKERS  # pushed pucks lie on the floor
     n_clusters, n_held = world.record_into(buf, step)
-    finished = has_pucks and n_clusters == 1 and n_held == 0
+    finished = has_pucks and n_clusters == 1 and (n_held == 0 or beckers)
     goal_reached = False
     while not finished and step < total_steps:
         next_record = (step // record_steps + 1) * record_steps
@@ -206,7 +213,7 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
             break
         if step % record_steps == 0 or step == total_steps:
             n_clusters, n_held = world.record_into(buf, step)
-            finished = has_pucks and n_clusters == 1 and n_held == 0
+            finished = has_pucks and n_clusters == 1 and (n_held == 0 or beckers)
     forage = step * wp.dt if finished else math.nan
     return RunResult(
         scenario=scenario, controller=ctrl.name, controller_params=params._asdict(),

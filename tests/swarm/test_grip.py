@@ -87,3 +87,25 @@ def test_beckers_mode_holds_two_and_releases_all_at_the_third():
     assert w.robots.holding[0] == 0 and w.robots.grip_event[0] == 1
     assert (w.pucks.holder == -1).all()
     assert sorted(w.pucks.level.tolist()) == [0, 1, 2]
+
+
+def test_in_beckers_mode_pushed_pucks_count_in_the_clusters_where_they_lie():
+    import swarm
+    from controllers.api import PythonController
+
+    class Straight(PythonController):
+        name = "straight"
+
+        def decide(self, obs, memory, params, seed, robot, step, out):
+            out[:] = (MODE_VELOCITY, 0.1, 0.0, GRIP_KEEP)
+
+    # two pucks 7 cm apart (two clusters); the gripper reaches the first after one step
+    # and pushes it into the second, which it collects too: one pile, both in the scoop
+    first = 0.5 + G + 0.01
+    data = {"robots": {"count": 1, "start_poses": [[0.5, 0.5, 0.0]]},
+            "pucks": {"layout": "custom", "positions": [[first, 0.5], [first + 0.07, 0.5]]},
+            "gripper": {"mode": "beckers"}, "time": {"limit_s": 10.0, "record_every_s": 1.0}}
+    res = swarm.run(swarm.scenario.build_scenario(data), Straight(), seed=1)
+    assert res.records.n_clusters[0] == 2
+    assert not res.censored and res.records.n_held[-1] == 2   # ended while pushing
+    assert res.records.n_clusters[-1] == 1 and res.foraging_time_s == 1.0

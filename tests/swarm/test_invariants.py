@@ -53,8 +53,12 @@ def test_every_step_keeps_the_world_consistent(scenario, seed):
         assert counts.tolist() == rec.robot_holding[k].tolist()  # both sides agree
         assert counts.max(initial=0) <= cap
         assert rec.n_held[k] == (holders >= 0).sum()
-        # a held puck is in no cluster, every floor puck in exactly one
-        assert ((holders >= 0) == (rec.puck_cluster[k] < 0)).all()
+        # a lifted puck is in no cluster, every floor puck in exactly one (Beckers'
+        # scoop pushes its pucks along the floor: they are in clusters too)
+        if s.gripper.mode == "beckers":
+            assert (rec.puck_cluster[k] >= 0).all()
+        else:
+            assert ((holders >= 0) == (rec.puck_cluster[k] < 0)).all()
         floor = rec.puck_xy[k][holders < 0]
         assert (floor >= 0).all() and (floor[:, 0] <= W).all() and (floor[:, 1] <= H).all()
 
