@@ -104,13 +104,21 @@ def sector_of(fx, fy, edges, lookup):
 
 
 @njit(cache=True, _nrt=False)
-def ir_bits(i, x, y, ws, reach, radius, width, height, circles, rects, robot_xy,
-            r_start, r_items, r_shape, r_cell, out, row):
+def ir_bits(i, x, y, c, s, sector_geom, ws, reach, radius, width, height, circles, rects,
+            robot_xy, r_start, r_items, r_shape, r_cell, out, row):
     """Obstacle-in-sector bits of robot i (walls, obstacles, other robots) into
-    out[row, OBS_IR:OBS_IR + 5]."""
+    out[row, OBS_IR:OBS_IR + 5].
+
+    The sector vectors ws (5, 6) are rotated to the heading (c, s) only once
+    something lies within reach: most of the time nothing does. Returns whether
+    ws was filled.
+    """
     for k in range(N_SECTORS):
         out[row, OBS_IR + k] = 0.0
+    have_ws = False
     if min(min(x, width - x), min(y, height - y)) <= reach:
+        world_sectors(sector_geom, c, s, ws)
+        have_ws = True
         for k in range(N_SECTORS):
             if sector_hits_walls(x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3],
                                  ws[k, 4], ws[k, 5], width, height):
@@ -118,6 +126,9 @@ def ir_bits(i, x, y, ws, reach, radius, width, height, circles, rects, robot_xy,
     for o in range(circles.shape[0]):
         if math.sqrt((x - circles[o, 0]) ** 2 + (y - circles[o, 1]) ** 2) - circles[o, 2] > reach:
             continue
+        if not have_ws:
+            world_sectors(sector_geom, c, s, ws)
+            have_ws = True
         for k in range(N_SECTORS):
             if out[row, OBS_IR + k] == 0.0 and sector_hits_disc(
                     x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3], ws[k, 4], ws[k, 5],
@@ -127,6 +138,9 @@ def ir_bits(i, x, y, ws, reach, radius, width, height, circles, rects, robot_xy,
         if point_rect_distance(x, y, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3],
                                rects[o, 4]) > reach:
             continue
+        if not have_ws:
+            world_sectors(sector_geom, c, s, ws)
+            have_ws = True
         for k in range(N_SECTORS):
             if out[row, OBS_IR + k] == 0.0 and sector_hits_rect(
                     x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3], ws[k, 4], ws[k, 5],
@@ -137,8 +151,8 @@ def ir_bits(i, x, y, ws, reach, radius, width, height, circles, rects, robot_xy,
     cx0, cx1, cy0, cy1 = cell_range(x, y, lim, r_cell[0], nx, r_shape[1])
     for cy in range(cy0, cy1 + 1):
         for cx in range(cx0, cx1 + 1):
-            c = cy * nx + cx
-            for a in range(r_start[c], r_start[c + 1]):
+            cell = cy * nx + cx
+            for a in range(r_start[cell], r_start[cell + 1]):
                 j = r_items[a]
                 if j == i:
                     continue
@@ -146,11 +160,15 @@ def ir_bits(i, x, y, ws, reach, radius, width, height, circles, rects, robot_xy,
                 dy = robot_xy[j, 1] - y
                 if dx * dx + dy * dy > lim * lim:
                     continue
+                if not have_ws:
+                    world_sectors(sector_geom, c, s, ws)
+                    have_ws = True
                 for k in range(N_SECTORS):
                     if out[row, OBS_IR + k] == 0.0 and sector_hits_disc(
                             x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3], ws[k, 4],
                             ws[k, 5], robot_xy[j, 0], robot_xy[j, 1], radius):
                         out[row, OBS_IR + k] = 1.0
+    return have_ws
 
 
 @njit(cache=True, _nrt=False)
@@ -229,10 +247,12 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
         th = theta[i]
         c = rcs[i, 0]
         s = rcs[i, 1]
-        world_sectors(sector_geom, c, s, ws)
-        ir_bits(i, x, y, ws, wp.ir_reach, wp.robot_radius, wp.width, wp.height, circles,
-                rects, rxy, r_start, r_items, r_shape, r_cell, obs, i)
+        have_ws = ir_bits(i, x, y, c, s, sector_geom, ws, wp.ir_reach, wp.robot_radius,
+                          wp.width, wp.height, circles, rects, rxy, r_start, r_items, r_shape,
+                          r_cell, obs, i)
         if g_shape[2] == 0 and puck_xy.shape[0] >= wp.conc_grid_min_pucks:
+            if not have_ws:
+                world_sectors(sector_geom, c, s, ws)
             concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, holder, g_counts,
                                       g_items, g_shape, g_cell, pgrid.row_prefix, obs, i)
         else:
