@@ -23,6 +23,9 @@ ARRAY_FIELDS = ("time_s", "n_clusters", "largest", "n_held", "robot_xy", "robot_
                 "robot_holding", "puck_xy", "puck_level", "puck_holder", "puck_cluster")
 
 
+_PUCK_INT_FIELDS = ("puck_level", "puck_holder", "puck_cluster")
+
+
 class Cluster(NamedTuple):
     size: int
     cx: float
@@ -39,9 +42,9 @@ class Records:
     robot_theta: np.ndarray   # (k, n) rad
     robot_holding: np.ndarray  # (k, n) int64 pucks held by each robot
     puck_xy: np.ndarray       # (k, p, 2) m
-    puck_level: np.ndarray    # (k, p) int64
-    puck_holder: np.ndarray   # (k, p) int64
-    puck_cluster: np.ndarray  # (k, p) int64, -1 for held pucks
+    puck_level: np.ndarray    # (k, p) int32
+    puck_holder: np.ndarray   # (k, p) int32
+    puck_cluster: np.ndarray  # (k, p) int32, -1 for lifted pucks
 
     def __len__(self) -> int:
         return int(self.time_s.shape[0])
@@ -67,10 +70,19 @@ class RecordBuffer:
 
     def append(self, **row: Any) -> None:
         for f in ARRAY_FIELDS:
-            self._rows[f].append(np.array(row[f], copy=True))
+            a = np.asarray(row[f])
+            # per-puck integers (levels, holders, labels) fit int32: half the memory
+            dtype = np.int32 if f in _PUCK_INT_FIELDS else None
+            self._rows[f].append(np.array(a, dtype=dtype, copy=True))
 
     def freeze(self) -> Records:
-        return Records(**{f: np.stack(v) if v else np.zeros(0) for f, v in self._rows.items()})
+        """Stack field by field, releasing each list as it goes (peak: one extra field)."""
+        out = {}
+        for f in ARRAY_FIELDS:
+            rows = self._rows[f]
+            out[f] = np.stack(rows) if rows else np.zeros(0)
+            self._rows[f] = []
+        return Records(**out)
 
 
 @dataclass(frozen=True)

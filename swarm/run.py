@@ -90,13 +90,13 @@ class World:
             obs=np.zeros((n, OBS_SIZE)), cmd=np.zeros((n, CMD_SIZE)),
             sector_geom=sector_geometry(SECTOR_CENTRES, wp.sector_half),
             sector_edges=edges, sector_lookup=lookup, ws=np.zeros((5, 6)),
-            cand=np.zeros(n, np.int64), near=np.zeros(max(p, 1), np.int64),
+            cand=np.zeros(n, np.int64), near=np.zeros(max(p, 1), np.int32),
             events=np.zeros(N_EVENTS, np.int64),
             status=np.zeros(4, np.int64))
         self.mask_ones = np.ones(n, np.int64)
         self.parent = np.zeros(p, np.int64)
         self.labels = np.full(p, -1, np.int64)
-        self.floor_all = np.full(p, -1, np.int64)
+        self.floor_all = np.full(p if self.wp.gripper_mode == MODE_BECKERS else 0, -1, np.int64)
         self.sizes = np.zeros(p, np.int64)
         self.centroids = np.zeros((p, 2))
 

@@ -92,7 +92,7 @@ class Scratch(NamedTuple):
     sector_lookup: np.ndarray  # (B + 1,) int64 edge count -> sector
     ws: np.ndarray           # (5, 6) sector vectors of the current robot
     cand: np.ndarray         # (n,) int64 candidate robots of a move
-    near: np.ndarray         # (p,) int64 candidate pucks of a query
+    near: np.ndarray         # (p,) int32 candidate pucks of a query
     events: np.ndarray       # (N_EVENTS,) int64 cumulative counters
     status: np.ndarray       # (4,) int64
 

@@ -22,19 +22,19 @@ from numba import njit
 
 
 class PuckGrid(NamedTuple):
-    counts: np.ndarray   # (n_cells,) int64, pucks in each cell
-    items: np.ndarray    # (n_cells, capacity) int64, puck indices (first counts[c] valid)
-    slot: np.ndarray     # (n_pucks,) int64, cell of each gridded puck, -1 if not gridded
+    counts: np.ndarray   # (n_cells,) int32, pucks in each cell
+    items: np.ndarray    # (n_cells, capacity) int32, puck indices (first counts[c] valid)
+    slot: np.ndarray     # (n_pucks,) int32, cell of each gridded puck, -1 if not gridded
     shape: np.ndarray    # (3,) int64: nx, ny, overflow flag (0/1)
     cell: np.ndarray     # (1,) float64, cell side (m)
-    row_prefix: np.ndarray  # (ny, nx + 1) int64, pucks in cells 0..j-1 of each row
+    row_prefix: np.ndarray  # (ny, nx + 1) int32, pucks in cells 0..j-1 of each row
 
 
 class CsrGrid(NamedTuple):
-    start: np.ndarray    # (n_cells + 1,) int64, items of cell c are items[start[c]:start[c+1]]
-    items: np.ndarray    # (n,) int64
-    cell_of: np.ndarray  # (n,) int64
-    fill: np.ndarray     # (n_cells,) int64, scratch cursor of the counting sort
+    start: np.ndarray    # (n_cells + 1,) int32, items of cell c are items[start[c]:start[c+1]]
+    items: np.ndarray    # (n,) int32
+    cell_of: np.ndarray  # (n,) int32
+    fill: np.ndarray     # (n_cells,) int32, scratch cursor of the counting sort
     shape: np.ndarray    # (2,) int64: nx, ny
     cell: np.ndarray     # (1,) float64
 
@@ -59,16 +59,17 @@ def make_puck_grid(width: float, height: float, min_cell: float, n_pucks: int,
                    capacity: int) -> PuckGrid:
     nx, ny = grid_shape(width, height, min_cell, n_pucks)
     cell = max(width / nx, height / ny)
-    return PuckGrid(np.zeros(nx * ny, np.int64), np.full((nx * ny, capacity), -1, np.int64),
-                    np.full(n_pucks, -1, np.int64), np.array([nx, ny, 0], np.int64),
-                    np.array([cell]), np.zeros((ny, nx + 1), np.int64))
+    # int32 indices and counts: half the memory of int64, ample for 2**31 pucks
+    return PuckGrid(np.zeros(nx * ny, np.int32), np.full((nx * ny, capacity), -1, np.int32),
+                    np.full(n_pucks, -1, np.int32), np.array([nx, ny, 0], np.int64),
+                    np.array([cell]), np.zeros((ny, nx + 1), np.int32))
 
 
 def make_csr_grid(width: float, height: float, min_cell: float, n: int) -> CsrGrid:
     nx, ny = grid_shape(width, height, min_cell, n)
     cell = max(width / nx, height / ny)
-    return CsrGrid(np.zeros(nx * ny + 1, np.int64), np.zeros(n, np.int64),
-                   np.zeros(n, np.int64), np.zeros(nx * ny, np.int64),
+    return CsrGrid(np.zeros(nx * ny + 1, np.int32), np.zeros(n, np.int32),
+                   np.zeros(n, np.int32), np.zeros(nx * ny, np.int32),
                    np.array([nx, ny], np.int64), np.array([cell]))
 
 
