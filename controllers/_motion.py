@@ -26,7 +26,11 @@ from controllers.api import (
     MODE_HEADING,
     MODE_VELOCITY,
     OBS_DT,
+    OBS_GRIP_EVENT,
+    OBS_GRIP_MODE,
+    OBS_HOLDING,
     OBS_OMEGA_MAX,
+    OBS_PUCK_AHEAD,
     OBS_THETA,
     SECTOR_CENTRES,
 )
@@ -125,6 +129,16 @@ def deg(x: float) -> float:
 @njit(cache=True, _nrt=False)
 def any_obstacle(obs_ir0, obs_ir1, obs_ir2, obs_ir3, obs_ir4):
     return obs_ir0 + obs_ir1 + obs_ir2 + obs_ir3 + obs_ir4 > 0.0
+
+
+@njit(cache=True, _nrt=False)
+def should_put_down(obs):
+    """Rule 3's trigger: holding with a puck ahead (Tsankova's gripper), or the scoop
+    has just left its pucks by itself (Beckers mode, where grip commands are ignored
+    and a puck ahead is what the scoop should collect, not a reason to back off)."""
+    if obs[OBS_GRIP_EVENT] > 0.0:
+        return True
+    return obs[OBS_GRIP_MODE] == 0.0 and obs[OBS_HOLDING] > 0.0 and obs[OBS_PUCK_AHEAD] > 0.0
 
 
 @njit(cache=True, _nrt=False)

@@ -38,10 +38,8 @@ from controllers.api import (
     GRIP_PICK,
     OBS_CONC,
     OBS_DT,
-    OBS_GRIP_EVENT,
     OBS_HOLDING,
     OBS_IR,
-    OBS_PUCK_AHEAD,
     OBS_THETA,
     Controller,
     field_index,
@@ -107,7 +105,7 @@ def decide(obs, memory, params, seed, robot, step, out):
     obstacle = ir[0] + ir[1] + ir[2] + ir[3] + ir[4] > 0.0
     holding = obs[OBS_HOLDING] > 0.0
     grip = GRIP_KEEP
-    if obs[OBS_GRIP_EVENT] > 0.0 or (holding and obs[OBS_PUCK_AHEAD] > 0.0):
+    if mo.should_put_down(obs):
         # rule 3 (and Beckers' release): put down, back off, random turn
         grip = GRIP_DROP
         memory[MEM_NEXT_STEER] = 0.0  # read the detectors again after the turn

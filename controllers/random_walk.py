@@ -30,11 +30,8 @@ from controllers.api import (
     GRIP_KEEP,
     GRIP_PICK,
     OBS_DT,
-    OBS_GRIP_EVENT,
-    OBS_GRIP_MODE,
     OBS_HOLDING,
     OBS_IR,
-    OBS_PUCK_AHEAD,
     OBS_THETA,
     Controller,
     field_index,
@@ -75,21 +72,7 @@ _D2R = math.pi / 180.0
 
 
 def validate(p: Params) -> None:
-    checks = [
-        ("cruise_speed", p.cruise_speed > 0, "> 0 (m/s; at most the robot's v_max)"),
-        ("wander_period_s", p.wander_period_s > 0, "> 0 s"),
-        ("wander_max_deg", 0 <= p.wander_max_deg <= 180, "in [0, 180] deg"),
-        ("avoid_min_deg", 0 <= p.avoid_min_deg <= p.avoid_max_deg <= 180,
-         "0 <= avoid_min_deg <= avoid_max_deg <= 180 deg"),
-        ("backoff_s", p.backoff_s >= 0, ">= 0 s"),
-        ("backoff_speed", p.backoff_speed >= 0, ">= 0 m/s (at most v_max)"),
-        ("drop_turn_min_deg", 0 <= p.drop_turn_min_deg <= p.drop_turn_max_deg <= 180,
-         "0 <= drop_turn_min_deg <= drop_turn_max_deg <= 180 deg"),
-        ("turn_tol_deg", 0 < p.turn_tol_deg <= 45, "in (0, 45] deg"),
-    ]
-    for name, ok, rng_text in checks:
-        if not ok:
-            raise ValueError(f"random_walk.{name} = {getattr(p, name)!r}: must be {rng_text}")
+    mo.validate_rule_params("random_walk", p)
 
 
 def init_memory(params: Params, n_robots: int) -> np.ndarray:
@@ -108,15 +91,12 @@ def decide(obs, memory, params, seed, robot, step, out):
     ir = obs[OBS_IR:OBS_IR + 5]
     obstacle = ir[0] + ir[1] + ir[2] + ir[3] + ir[4] > 0.0
     grip = GRIP_KEEP
-    beckers = obs[OBS_GRIP_MODE] == 1.0
-    if obs[OBS_GRIP_EVENT] > 0.0 or \
-            (not beckers and obs[OBS_HOLDING] > 0.0 and obs[OBS_PUCK_AHEAD] > 0.0):
+    if mo.should_put_down(obs):
         # rule 3 (and Beckers' release): put down, back off, random turn
         grip = GRIP_DROP
-        u = rng.uniform(seed, STREAM, robot, step, 0)
-        s = 1.0 if rng.uniform(seed, STREAM, robot, step, 1) < 0.5 else -1.0
-        turn = (params[_DROP_MIN] + (params[_DROP_MAX] - params[_DROP_MIN]) * u) * _D2R
-        mo.start_backoff(memory, max(0, round(params[_BACKOFF_S] / dt)), theta + s * turn)
+        mo.drop_back_off(memory, theta, dt, rng.uniform(seed, STREAM, robot, step, 0),
+                         rng.uniform(seed, STREAM, robot, step, 1), params[_BACKOFF_S],
+                         params[_DROP_MIN] * _D2R, params[_DROP_MAX] * _D2R)
     elif obstacle and memory[mo.MEM_PHASE] == mo.PHASE_CRUISE:
         # rule 1: turn away by a random angle
         target = mo.turn_away_target(theta, ir, rng.uniform(seed, STREAM, robot, step, 2),
