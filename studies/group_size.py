@@ -112,6 +112,27 @@ def _per_size(res: dict, sizes: tuple[int, ...]) -> dict[int, dict]:
     return table
 
 
+HALF = 0.5   # the progress measure: time until the largest cluster holds half the pucks
+
+
+def time_to_fraction(ts: dict, group: str, n_pucks: int, limit_min: float,
+                     fraction: float = HALF) -> tuple[list[float], list[bool]]:
+    """Per run of a group: minutes until the largest cluster first holds ``fraction`` of
+    the pucks, and whether the run never got there (censored at the limit)."""
+    import numpy as np
+
+    rows = np.asarray(ts["group"]) == group
+    idx = np.asarray(ts["index"])[rows].astype(int)
+    t = np.asarray(ts["time_s"], dtype=float)[rows] / 60.0
+    big = np.asarray(ts["largest"], dtype=float)[rows] >= fraction * n_pucks
+    times, cens = [], []
+    for run in sorted(set(idx.tolist())):
+        hit = t[(idx == run) & big]
+        times.append(float(hit.min()) if hit.size else limit_min)
+        cens.append(not hit.size)
+    return times, cens
+
+
 def verdict(table: dict[int, dict]) -> tuple[str, str]:
     """The SPEC §7 verdict line for the group-size claim, from the per-size numbers."""
     if any(n not in table for n in CLAIM_SIZES):
@@ -147,7 +168,7 @@ def summarize(out: str | Path) -> str:
     out = Path(out)
     st = load_study(out, as_pandas=False, clusters=False)
     man, res = st.manifest, st.results
-    cfg = man["config"]
+    cfg = man["config"]  # timeseries: st.timeseries (group, index, time_s, largest, ...)
     scen = build_scenario(cfg["scenario"])
     sizes = tuple(cfg["sizes"])
     limit_min = scen.time.limit_s / 60
@@ -171,8 +192,22 @@ def summarize(out: str | Path) -> str:
     best = min(finite, key=lambda n: (finite[n], n)) if finite else None
     lines += ["", "## Optimum", "",
               f"- smallest median time at **{best} robots**" if best is not None else
-              "- no size has a finite median (more than half the runs censored everywhere)",
-              "", "## SPEC §7 claim", ""]
+              "- no size has a finite median (more than half the runs censored everywhere)"]
+    n_pucks = scen.pucks.grid_rows * scen.pucks.grid_cols if scen.pucks.layout == "grid" \
+        else len(scen.pucks.positions or []) or scen.pucks.count
+    lines += ["", f"## Progress: time until the largest cluster holds {HALF:.0%} of the pucks",
+              "", "A secondary measure, for when runs do not finish; it is not the SPEC "
+              "claim's measure.", "", "| robots | reached | median (min) |", "|---|---|---|"]
+    half = {}
+    for n in sizes:
+        t, c = time_to_fraction(st.timeseries, group_name(n), n_pucks, limit_min)
+        half[n] = stats.quantile(t, c, 0.5)
+        lines.append(f"| {n} | {len(c) - sum(c)}/{len(c)} | {_common.fmt_min(half[n])} |")
+    finite_half = {n: m for n, m in half.items() if math.isfinite(m)}
+    if finite_half:
+        b = min(finite_half, key=lambda n: (finite_half[n], n))
+        lines.append(f"\n- by this measure the fastest size is **{b} robots**")
+    lines += ["", "## SPEC §7 claim", ""]
     v, why = verdict(table)
     lines.append(f"- **With Beckers' rules, time falls from 1 to 3 robots and rises for 4 and "
                  f"5**: {v} — {why}")
