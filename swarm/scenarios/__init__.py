@@ -1,0 +1,1 @@
+"""Scenario files shipped with swarm: the navigation environments of SPEC §3."""
