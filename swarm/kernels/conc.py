@@ -181,6 +181,51 @@ def _resolve(cy, cx0, cx1, k, x, y, c, s, edges, lookup, tiled, puck_xy, g_count
 
 
 @njit(cache=True, _nrt=False)
+def _ray_exit_y(x, y, dx, dy, xmax, ymax):
+    """y where the ray from (x, y) along (dx, dy) leaves the box [0, xmax] x [0, ymax]."""
+    t = math.inf
+    if dx > 0.0:
+        t = min(t, (xmax - x) / dx)
+    elif dx < 0.0:
+        t = min(t, -x / dx)
+    if dy > 0.0:
+        t = min(t, (ymax - y) / dy)
+    elif dy < 0.0:
+        t = min(t, -y / dy)
+    return y + t * dy
+
+
+@njit(cache=True, _nrt=False)
+def _cone_rows(x, y, lx, ly, hx, hy, h, nx, ny):
+    """Rows (inclusive range) that the sector cone between edges lo and hi can reach.
+
+    The cone clipped to the grid is a convex polygon; its y-extent spans its
+    vertices: the apex, the two edge rays' exits and the grid corners inside the
+    cone. One row of slack on each side covers the cells the margin admits.
+    """
+    xmax = nx * h
+    ymax = ny * h
+    y_lo = y
+    y_hi = y
+    for e in range(2):
+        dx, dy = (lx, ly) if e == 0 else (hx, hy)
+        ye = _ray_exit_y(x, y, dx, dy, xmax, ymax)
+        y_lo = min(y_lo, ye)
+        y_hi = max(y_hi, ye)
+    for k in range(4):
+        cx = 0.0 if k % 2 == 0 else xmax
+        cy = 0.0 if k < 2 else ymax
+        px = cx - x
+        py = cy - y
+        if lx * py - ly * px >= 0.0 and hx * py - hy * px <= 0.0:
+            y_lo = min(y_lo, cy)
+            y_hi = max(y_hi, cy)
+    r0 = int(math.floor(y_lo / h)) - 1
+    r1 = int(math.floor(y_hi / h)) + 1
+    return max(r0, 0), min(r1, ny - 1)
+
+
+@njit(cache=True, _nrt=False)
 def concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, puck_holder, g_counts,
                               g_items, g_shape, g_cell, row_prefix, out, row):
     """Exact counts per sector from the puck grid (see the module docstring).
@@ -195,7 +240,8 @@ def concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, puck_holde
     for k in range(N_SECTORS):
         lx, ly, hx, hy = ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3]
         total = 0
-        for cy in range(ny):
+        row0, row1 = _cone_rows(x, y, lx, ly, hx, hy, h, nx, ny)
+        for cy in range(row0, row1 + 1):
             y0 = cy * h
             y1 = y0 + h
             a0, a1, b0, b1 = _half_plane_columns(lx, ly, 1.0, x, y, y0, y1, h, nx)
