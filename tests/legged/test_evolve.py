@@ -47,6 +47,15 @@ def test_process_executor_gives_the_same_result_as_serial(tmp_path):
     assert filecmp.cmp(tmp_path / "a" / "log.csv", tmp_path / "b" / "log.csv", shallow=False)
 
 
+def test_dask_executor_gives_the_same_result_as_serial(tmp_path):
+    pytest.importorskip("dask.distributed")
+    a = evolve("toy", "staged", 4, tmp_path / "a", stages=toy.stages("staged", 2))
+    b = evolve("toy", "staged", 4, tmp_path / "b", stages=toy.stages("staged", 2),
+               executor="dask", workers=2)
+    assert np.array_equal(a.champion, b.champion)
+    assert filecmp.cmp(tmp_path / "a" / "log.csv", tmp_path / "b" / "log.csv", shallow=False)
+
+
 def test_corrupt_checkpoint_is_refused_and_left_untouched(tmp_path):
     evolve("toy", "staged", 1, tmp_path, stages=_stages(), max_generations=2)
     ck = tmp_path / "checkpoint.npz"
