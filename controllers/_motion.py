@@ -14,6 +14,7 @@ turn a reference posture of zero speed.
 
 import math
 
+import numpy as np
 from numba import njit
 
 from controllers.api import (
@@ -129,6 +130,22 @@ def deg(x: float) -> float:
 @njit(cache=True, _nrt=False)
 def any_obstacle(obs_ir0, obs_ir1, obs_ir2, obs_ir3, obs_ir4):
     return obs_ir0 + obs_ir1 + obs_ir2 + obs_ir3 + obs_ir4 > 0.0
+
+
+def init_rule_memory(n_robots: int, n_memory: int) -> np.ndarray:
+    """Memory rows of a rule-based controller; a NaN target makes the first step adopt
+    the robot's heading (``begin``)."""
+    m = np.zeros((n_robots, n_memory))
+    m[:, MEM_TARGET] = np.nan
+    return m
+
+
+@njit(cache=True, _nrt=False)
+def begin(memory, theta, step, wander_steps, mem_next_wander):
+    """On a robot's first step: cruise along its heading, schedule the first wander."""
+    if math.isnan(memory[MEM_TARGET]):
+        cruise(memory, theta)
+        memory[mem_next_wander] = step + wander_steps
 
 
 @njit(cache=True, _nrt=False)

@@ -89,18 +89,14 @@ def validate(p: Params) -> None:
 
 
 def init_memory(params: Params, n_robots: int) -> np.ndarray:
-    m = np.zeros((n_robots, N_MEMORY))
-    m[:, mo.MEM_TARGET] = np.nan  # first step adopts the current heading
-    return m
+    return mo.init_rule_memory(n_robots, N_MEMORY)
 
 
 @njit(DECIDE_SIG, cache=True, _nrt=False)
 def decide(obs, memory, params, seed, robot, step, out):
     theta = obs[OBS_THETA]
     dt = obs[OBS_DT]
-    if math.isnan(memory[mo.MEM_TARGET]):
-        mo.cruise(memory, theta)
-        memory[MEM_NEXT_WANDER] = step + max(1, round(params[_WANDER_PERIOD] / dt))
+    mo.begin(memory, theta, step, max(1, round(params[_WANDER_PERIOD] / dt)), MEM_NEXT_WANDER)
     ir = obs[OBS_IR:OBS_IR + 5]
     obstacle = ir[0] + ir[1] + ir[2] + ir[3] + ir[4] > 0.0
     holding = obs[OBS_HOLDING] > 0.0

@@ -80,6 +80,7 @@ class World:
         n = self.robots.xy.shape[0]
         p = self.pucks.xy.shape[0]
         self.capacity = scenario.engine.puck_cell_capacity
+        self.grid_growths = 0
         self.pgrid = make_puck_grid(wp.width, wp.height, wp.cluster_dist, p, self.capacity)
         self.rebuild_puck_grid()
         robot_cell = max(wp.ir_reach + wp.robot_radius, 2 * wp.robot_radius + 2 * wp.v_max * wp.dt)
@@ -127,6 +128,7 @@ class World:
                                self.pucks.xy, self.pucks.holder):
                 return
             self.capacity *= 2
+            self.grid_growths += 1
             wp = self.wp
             self.pgrid = make_puck_grid(wp.width, wp.height, wp.cluster_dist,
                                         self.pucks.xy.shape[0], self.capacity)
@@ -223,5 +225,6 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
         path_length=world.robots.path_length.copy(),
         min_clearance=world.robots.min_clearance.copy(),
         events=dict(zip(("pickups", "drops", "clipped_moves", "releases"),
-                        (int(e) for e in world.scratch.events), strict=True)),
+                        (int(e) for e in world.scratch.events), strict=True),
+                    puck_grid_growths=world.grid_growths),
         records=buf.freeze(), wall_time_s=time.perf_counter() - t0, versions=versions())

@@ -39,6 +39,7 @@ from numba import njit
 from legged.ihu import ihu_forward
 from legged.khepera.geometry import clip_move
 from swarm.kernels import rng
+from swarm.kernels.collide import ray_box_exit
 from swarm.kernels.kinematics import differential_drive
 
 ON_FLOOR = 0
@@ -59,17 +60,7 @@ N_STATS = 9
 @njit(cache=True)
 def ray_distance(ox, oy, dx, dy, width, height, obj_xy, obj_state, r_obj):
     """Distance along the unit ray (dx, dy) from (ox, oy) to the first wall or floor object."""
-    t = math.inf
-    if dx > 0.0:
-        t = min(t, (width - ox) / dx)
-    elif dx < 0.0:
-        t = min(t, -ox / dx)
-    if dy > 0.0:
-        t = min(t, (height - oy) / dy)
-    elif dy < 0.0:
-        t = min(t, -oy / dy)
-    if t < 0.0:
-        t = 0.0
+    t = ray_box_exit(ox, oy, dx, dy, width, height)
     for k in range(obj_xy.shape[0]):
         if obj_state[k] != ON_FLOOR:
             continue

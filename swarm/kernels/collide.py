@@ -23,6 +23,21 @@ OVERLAP_EPS = 1e-12   # m, contact is allowed, interpenetration is not
 
 
 @njit(cache=True, _nrt=False)
+def ray_box_exit(x, y, dx, dy, xmax, ymax):
+    """Length t >= 0 along (dx, dy) at which the ray from (x, y) leaves [0, xmax] x [0, ymax]."""
+    t = math.inf
+    if dx > 0.0:
+        t = min(t, (xmax - x) / dx)
+    elif dx < 0.0:
+        t = min(t, -x / dx)
+    if dy > 0.0:
+        t = min(t, (ymax - y) / dy)
+    elif dy < 0.0:
+        t = min(t, -y / dy)
+    return max(t, 0.0)
+
+
+@njit(cache=True, _nrt=False)
 def point_rect_distance(px, py, cx, cy, hw, hh, angle):
     """Signed distance from a point to a rotated rectangle (negative inside)."""
     ca = math.cos(angle)

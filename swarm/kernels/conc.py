@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from controllers.api import OBS_CONC
+from swarm.kernels.collide import ray_box_exit
 
 N_SECTORS = 5
 MARGIN = 1e-9   # m: cells closer than this to an edge line are resolved puck by puck
@@ -181,21 +182,6 @@ def _resolve(cy, cx0, cx1, k, x, y, c, s, edges, lookup, tiled, puck_xy, g_count
 
 
 @njit(cache=True, _nrt=False)
-def _ray_exit_y(x, y, dx, dy, xmax, ymax):
-    """y where the ray from (x, y) along (dx, dy) leaves the box [0, xmax] x [0, ymax]."""
-    t = math.inf
-    if dx > 0.0:
-        t = min(t, (xmax - x) / dx)
-    elif dx < 0.0:
-        t = min(t, -x / dx)
-    if dy > 0.0:
-        t = min(t, (ymax - y) / dy)
-    elif dy < 0.0:
-        t = min(t, -y / dy)
-    return y + t * dy
-
-
-@njit(cache=True, _nrt=False)
 def _cone_rows(x, y, lx, ly, hx, hy, h, nx, ny):
     """Rows (inclusive range) that the sector cone between edges lo and hi can reach.
 
@@ -209,7 +195,7 @@ def _cone_rows(x, y, lx, ly, hx, hy, h, nx, ny):
     y_hi = y
     for e in range(2):
         dx, dy = (lx, ly) if e == 0 else (hx, hy)
-        ye = _ray_exit_y(x, y, dx, dy, xmax, ymax)
+        ye = y + ray_box_exit(x, y, dx, dy, xmax, ymax) * dy
         y_lo = min(y_lo, ye)
         y_hi = max(y_hi, ye)
     for k in range(4):

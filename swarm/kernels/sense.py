@@ -90,6 +90,14 @@ def world_sectors(sector_geom, c, s, out):
 
 
 @njit(cache=True, _nrt=False)
+def ensure_world_sectors(have, sector_geom, c, s, ws):
+    """Rotate the sector vectors into ws unless already done; returns True."""
+    if not have:
+        world_sectors(sector_geom, c, s, ws)
+    return True
+
+
+@njit(cache=True, _nrt=False)
 def sector_of(fx, fy, edges, lookup):
     """Sector index of a direction (fx, fy) in the robot frame, or -1.
 
@@ -117,8 +125,7 @@ def ir_bits(i, x, y, c, s, sector_geom, ws, reach, radius, width, height, circle
         out[row, OBS_IR + k] = 0.0
     have_ws = False
     if min(min(x, width - x), min(y, height - y)) <= reach:
-        world_sectors(sector_geom, c, s, ws)
-        have_ws = True
+        have_ws = ensure_world_sectors(have_ws, sector_geom, c, s, ws)
         for k in range(N_SECTORS):
             if sector_hits_walls(x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3],
                                  ws[k, 4], ws[k, 5], width, height):
@@ -126,9 +133,7 @@ def ir_bits(i, x, y, c, s, sector_geom, ws, reach, radius, width, height, circle
     for o in range(circles.shape[0]):
         if math.sqrt((x - circles[o, 0]) ** 2 + (y - circles[o, 1]) ** 2) - circles[o, 2] > reach:
             continue
-        if not have_ws:
-            world_sectors(sector_geom, c, s, ws)
-            have_ws = True
+        have_ws = ensure_world_sectors(have_ws, sector_geom, c, s, ws)
         for k in range(N_SECTORS):
             if out[row, OBS_IR + k] == 0.0 and sector_hits_disc(
                     x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3], ws[k, 4], ws[k, 5],
@@ -138,9 +143,7 @@ def ir_bits(i, x, y, c, s, sector_geom, ws, reach, radius, width, height, circle
         if point_rect_distance(x, y, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3],
                                rects[o, 4]) > reach:
             continue
-        if not have_ws:
-            world_sectors(sector_geom, c, s, ws)
-            have_ws = True
+        have_ws = ensure_world_sectors(have_ws, sector_geom, c, s, ws)
         for k in range(N_SECTORS):
             if out[row, OBS_IR + k] == 0.0 and sector_hits_rect(
                     x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3], ws[k, 4], ws[k, 5],
@@ -160,9 +163,7 @@ def ir_bits(i, x, y, c, s, sector_geom, ws, reach, radius, width, height, circle
                 dy = robot_xy[j, 1] - y
                 if dx * dx + dy * dy > lim * lim:
                     continue
-                if not have_ws:
-                    world_sectors(sector_geom, c, s, ws)
-                    have_ws = True
+                have_ws = ensure_world_sectors(have_ws, sector_geom, c, s, ws)
                 for k in range(N_SECTORS):
                     if out[row, OBS_IR + k] == 0.0 and sector_hits_disc(
                             x, y, reach, ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3], ws[k, 4],
@@ -251,8 +252,7 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
                           wp.width, wp.height, circles, rects, rxy, r_start, r_items, r_shape,
                           r_cell, obs, i)
         if g_shape[2] == 0 and puck_xy.shape[0] >= wp.conc_grid_min_pucks:
-            if not have_ws:
-                world_sectors(sector_geom, c, s, ws)
+            ensure_world_sectors(have_ws, sector_geom, c, s, ws)
             concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, holder, g_counts,
                                       g_items, g_shape, g_cell, pgrid.row_prefix, obs, i)
         else:
