@@ -54,6 +54,7 @@ from benchmarks import numpy_baseline as nb  # noqa: E402
 from controllers import registry  # noqa: E402
 from controllers.api import params_to_array  # noqa: E402
 from swarm.params import steps_per  # noqa: E402
+from swarm.run import senses_of  # noqa: E402
 from swarm.step import STATUS_FAULT, STATUS_OK, compiled_advance, python_advance  # noqa: E402
 
 SIZES = (2, 10, 100, 1000, 10000)
@@ -183,7 +184,7 @@ def measure_point(scenario: swarm.Scenario, name: str, budget: int, max_s: float
     ctrl, params = resolve(name)
     n = scenario.robots.count
     c0 = time.perf_counter()
-    world = swarm.World(scenario, 1)
+    world = swarm.World(scenario, 1, senses_of(ctrl))
     construct_s = time.perf_counter() - c0
     p = int(world.pucks.xy.shape[0])
     probe_steps = 3
@@ -193,7 +194,7 @@ def measure_point(scenario: swarm.Scenario, name: str, budget: int, max_s: float
     cpu, wall, builds, rebuilt = [], [], [], []
     for r in range(repeats):
         b0 = time.perf_counter()
-        world = swarm.World(scenario, 1 + r)
+        world = swarm.World(scenario, 1 + r, senses_of(ctrl))
         builds.append(time.perf_counter() - b0)
         c, w, nr = step_world(world, ctrl, params, steps)
         cpu.append(c)
@@ -258,9 +259,9 @@ def baseline_compare(scenario: swarm.Scenario, steps: int, seeds: list[int]) -> 
     n = scenario.robots.count
     eng, npy, same = [], [], []
     for seed in seeds:
-        w = swarm.World(scenario, seed)
+        w = swarm.World(scenario, seed, senses_of(ctrl))
         eng.append(step_world(w, ctrl, params, steps)[:2])
-        bw = nb.NumpyWorld(scenario, seed)
+        bw = nb.NumpyWorld(scenario, seed, senses_of(ctrl))
         c0, w0 = time.thread_time(), time.perf_counter()
         nb.run_steps(bw, ctrl, steps)
         npy.append((time.thread_time() - c0, time.perf_counter() - w0))
@@ -457,7 +458,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             s = pt["scenario"]
             if s.robots.count > 1000:
                 continue
-            bw = nb.NumpyWorld(s, 1)
+            bw = nb.NumpyWorld(s, 1, senses_of(ctrl))
             mem = nb.run_steps(bw, ctrl, 2)
             c0 = time.thread_time()
             k = 0

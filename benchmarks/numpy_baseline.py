@@ -69,6 +69,7 @@ from controllers.api import (
     OBS_V_MAX,
     OBS_X,
     OBS_Y,
+    OPTIONAL_SENSES,
     SECTOR_CENTRES,
     params_to_array,
 )
@@ -176,13 +177,14 @@ class NumpyWorld:
     state comes from ``swarm.state.initial_state``), so both start identical.
     """
 
-    def __init__(self, scenario: Scenario, seed: int) -> None:
+    def __init__(self, scenario: Scenario, seed: int,
+                 senses: frozenset = OPTIONAL_SENSES) -> None:
         if scenario.obstacles:
             raise NotImplementedError("numpy_baseline models walls and robots only; "
                                       "the scenario has static obstacles")
         self.scenario = scenario
         self.seed = int(seed)
-        self.wp = wp = world_params(scenario)
+        self.wp = wp = world_params(scenario, senses)
         robots, pucks, _ = initial_state(scenario, wp, self.seed)
         self.xy = np.array(robots.xy, np.float64)
         self.theta = np.array(robots.theta, np.float64)
@@ -332,7 +334,8 @@ class NumpyWorld:
         obs = np.zeros((n, OBS_SIZE))
         ws = self._world_sectors()
         obs[:, OBS_IR:OBS_IR + N_SECTORS] = self._ir_bits(ws)
-        self._concentration(obs)
+        if wp.sense_concentration != 0.0:   # as the engine: only for controllers reading it
+            self._concentration(obs)
         self._ahead(obs)
         obs[:, OBS_HOLDING] = self.holding
         obs[:, OBS_X] = self.xy[:, 0]

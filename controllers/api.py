@@ -69,6 +69,28 @@ OBS_GRIP_MODE = 28       # 0: the gripper obeys commands (Tsankova); 1: Beckers'
 OBS_SIZE = 29
 
 N_SECTORS = 5
+
+# ---- optional senses ----------------------------------------------------------
+#: The whole-arena puck-concentration detectors (``OBS_CONC``): the one sense whose
+#: cost grows with the number of pucks (docs/engine.md, "Senses").
+SENSE_CONCENTRATION = "concentration"
+#: Senses the engine computes only for controllers that declare them in ``senses``;
+#: the slots of an undeclared sense read 0. Every other slot is always filled.
+OPTIONAL_SENSES = frozenset({SENSE_CONCENTRATION})
+
+
+def check_senses(name: str, senses: Any) -> frozenset:
+    """``senses`` as a frozenset, or ValueError naming the controller and the valid names."""
+    try:
+        given = frozenset(senses)
+    except TypeError:
+        raise ValueError(f"controller {name!r}: senses = {senses!r}: must be a set of "
+                         f"names from {sorted(OPTIONAL_SENSES)}") from None
+    unknown = sorted(str(u) for u in given - OPTIONAL_SENSES)
+    if unknown:
+        raise ValueError(f"controller {name!r}: unknown sense(s) {', '.join(unknown)}; "
+                         f"valid: {', '.join(sorted(OPTIONAL_SENSES))}")
+    return given
 #: Sector centres relative to the heading, S1 .. S5 (rad).
 SECTOR_CENTRES = tuple(math.radians(a) for a in (72.0, 36.0, 0.0, -36.0, -72.0))
 
@@ -105,7 +127,10 @@ class Controller:
     ``decide`` is an ``@njit(DECIDE_SIG)`` function; ``init_memory(params,
     n_robots)`` returns the C-contiguous ``(n_robots, n_memory)`` float64
     initial state; ``validate(params)`` raises ``ValueError`` naming a bad
-    field and its valid range.
+    field and its valid range. ``senses`` names the optional senses
+    (``OPTIONAL_SENSES``) ``decide`` reads; the default is all of them, and a
+    controller that leaves one out is spared its cost (``check_controller``
+    verifies that it really does not read it).
     """
 
     name: str
@@ -115,6 +140,10 @@ class Controller:
     decide: Any
     validate: Callable[[Any], None] = field(default=lambda params: None)
     compiled: bool = True
+    senses: frozenset = OPTIONAL_SENSES
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "senses", check_senses(self.name, self.senses))
 
     def make_params(self, **overrides: Any) -> Any:
         """Default parameters with ``overrides``, validated."""
@@ -148,6 +177,7 @@ class PythonController:
     description: str = ""
     Params: type = NamedTuple("NoParams", [])
     compiled = False
+    senses: frozenset = OPTIONAL_SENSES   # optional senses decide reads (see Controller)
 
     def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
         return np.zeros((n_robots, 1))
@@ -168,14 +198,18 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
     Feeds ``decide`` synthetic observations and checks that ``out`` is fully
     written with finite values, a valid mode and grip command, that memory keeps
     its shape and stays finite, and that two passes with the same seed agree
-    bit for bit. Raises ``AssertionError`` with what is wrong.
+    bit for bit, and that its commands do not change when the optional senses
+    it leaves out of ``senses`` read 0. Raises ``AssertionError`` with what is
+    wrong.
     """
     from swarm.kernels import rng
 
     params = ctrl.make_params()
     p = params_to_array(params)
 
-    def one_pass() -> tuple[np.ndarray, np.ndarray]:
+    senses = check_senses(ctrl.name, getattr(ctrl, "senses", OPTIONAL_SENSES))
+
+    def one_pass(blind: frozenset = frozenset()) -> tuple[np.ndarray, np.ndarray]:
         memory = np.ascontiguousarray(ctrl.init_memory(params, n_robots), dtype=np.float64)
         if memory.ndim != 2 or memory.shape[0] != n_robots:
             raise AssertionError(f"{ctrl.name}: init_memory must return (n_robots, n_memory), "
@@ -186,6 +220,8 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
         for step in range(n_steps):
             for r in range(n_robots):
                 _synthetic_obs(obs, seed, r, step, rng)
+                if SENSE_CONCENTRATION in blind:
+                    obs[OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
                 out[:] = np.nan
                 ctrl.decide(obs, memory[r], p, seed, r, step, out)
                 if not np.all(np.isfinite(out)):
@@ -206,6 +242,13 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
     b, mb = one_pass()
     if not (np.array_equal(a, b) and np.array_equal(ma, mb)):
         raise AssertionError(f"{ctrl.name}: two passes with the same seed differ")
+    undeclared = OPTIONAL_SENSES - senses
+    if undeclared:
+        c, mc = one_pass(blind=undeclared)
+        if not (np.array_equal(a, c) and np.array_equal(ma, mc)):
+            raise AssertionError(f"{ctrl.name}: decide reads {', '.join(sorted(undeclared))}, "
+                                 "which its senses leave out (the engine would not compute "
+                                 "it); add it to senses")
 
 
 def _synthetic_obs(obs: np.ndarray, seed: int, robot: int, step: int, rng: Any) -> None:

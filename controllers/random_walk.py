@@ -117,4 +117,5 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
+    senses=frozenset(),   # no concentration sensing (SPEC §2.1): the detectors are not computed
 )

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from controllers.api import OPTIONAL_SENSES, SENSE_CONCENTRATION
 from swarm.scenario import Scenario
 
 MODE_TSANKOVA = 0.0
@@ -47,6 +48,7 @@ class WorldParams(NamedTuple):
     goal_radius: float      # m
     record_steps: float     # steps between records
     conc_grid_min_pucks: float  # pucks from which the grid concentration method is used
+    sense_concentration: float  # 1 if the controller reads the concentration detectors
 
 
 def gripper_offset(robot_radius: float, r_puck: float) -> float:
@@ -64,8 +66,9 @@ def steps_per(seconds: float, dt: float) -> int:
     return max(1, int(round(seconds / dt)))
 
 
-def world_params(s: Scenario) -> WorldParams:
-    """Flatten a validated scenario into kernel parameters."""
+def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParams:
+    """Flatten a validated scenario into kernel parameters; ``senses`` are the optional
+    senses the controller reads (``controllers.api.OPTIONAL_SENSES``)."""
     R, r = s.robots.radius, s.pucks.radius
     beckers = s.gripper.mode == "beckers"
     g = s.goal
@@ -97,4 +100,5 @@ def world_params(s: Scenario) -> WorldParams:
         goal_radius=0.0 if g is None else float(g.radius),
         record_steps=float(steps_per(s.time.record_every_s, s.time.dt)),
         conc_grid_min_pucks=float(s.engine.conc_grid_min_pucks),
+        sense_concentration=1.0 if SENSE_CONCENTRATION in senses else 0.0,
     )

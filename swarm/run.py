@@ -19,7 +19,14 @@ from typing import Any
 import numpy as np
 
 from controllers import registry
-from controllers.api import CMD_SIZE, OBS_SIZE, SECTOR_CENTRES, params_to_array
+from controllers.api import (
+    CMD_SIZE,
+    OBS_SIZE,
+    OPTIONAL_SENSES,
+    SECTOR_CENTRES,
+    check_senses,
+    params_to_array,
+)
 from swarm.kernels.clusters import label_clusters
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
 from swarm.kernels.grip import N_EVENTS, grip_all
@@ -59,6 +66,11 @@ def resolve_controller(controller: Any) -> Any:
     return registry.get(controller) if isinstance(controller, str) else controller
 
 
+def senses_of(ctrl: Any) -> frozenset:
+    """The optional senses a controller reads (all of them unless it declares fewer)."""
+    return check_senses(ctrl.name, getattr(ctrl, "senses", OPTIONAL_SENSES))
+
+
 def resolve_params(ctrl: Any, controller_params: Any) -> Any:
     if controller_params is None:
         return ctrl.make_params()
@@ -71,10 +83,11 @@ def resolve_params(ctrl: Any, controller_params: Any) -> Any:
 class World:
     """Every array of a running world, built once per run (the loop's arguments)."""
 
-    def __init__(self, scenario: Scenario, seed: int) -> None:
+    def __init__(self, scenario: Scenario, seed: int,
+                 senses: frozenset = OPTIONAL_SENSES) -> None:
         self.scenario = scenario
         self.seed = int(seed)
-        self.wp: WorldParams = world_params(scenario)
+        self.wp: WorldParams = world_params(scenario, senses)
         wp = self.wp
         self.robots, self.pucks, self.obst = initial_state(scenario, wp, self.seed)
         n = self.robots.xy.shape[0]
@@ -169,7 +182,7 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
         raise ValueError(f"seed must be >= 0, got {seed}")
     ctrl = resolve_controller(controller)
     params = resolve_params(ctrl, controller_params)
-    world = World(scenario, seed)
+    world = World(scenario, seed, senses_of(ctrl))
     wp = world.wp
     n = world.robots.xy.shape[0]
     memory = np.array(ctrl.init_memory(params, n), dtype=np.float64, order="C")  # own copy

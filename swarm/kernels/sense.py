@@ -251,18 +251,23 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
         have_ws = ir_bits(i, x, y, c, s, sector_geom, ws, wp.ir_reach, wp.robot_radius,
                           wp.width, wp.height, circles, rects, rxy, r_start, r_items, r_shape,
                           r_cell, obs, i)
-        if g_shape[2] == 0 and puck_xy.shape[0] >= wp.conc_grid_min_pucks:
-            ensure_world_sectors(have_ws, sector_geom, c, s, ws)
-            concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, holder, g_counts,
-                                      g_items, g_shape, g_cell, pgrid.row_prefix, obs, i)
-        else:
-            concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder, obs, i)
-        total = 0.0
-        for k in range(N_SECTORS):
-            total += obs[i, OBS_CONC + k]
-        if total > 0.0:
+        if wp.sense_concentration == 0.0:
             for k in range(N_SECTORS):
-                obs[i, OBS_CONC + k] /= total
+                obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
+        else:
+            if g_shape[2] == 0 and puck_xy.shape[0] >= wp.conc_grid_min_pucks:
+                ensure_world_sectors(have_ws, sector_geom, c, s, ws)
+                concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, holder,
+                                          g_counts, g_items, g_shape, g_cell, pgrid.row_prefix,
+                                          obs, i)
+            else:
+                concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder, obs, i)
+            total = 0.0
+            for k in range(N_SECTORS):
+                total += obs[i, OBS_CONC + k]
+            if total > 0.0:
+                for k in range(N_SECTORS):
+                    obs[i, OBS_CONC + k] /= total
         reach = wp.gripper_offset + wp.ahead_reach
         n_near = pucks_around(x, y, reach, holder, g_counts, g_items, g_shape, g_cell, near)
         n_ahead, nearest = puck_ahead(x, y, c, s, wp, puck_xy, near, n_near)
