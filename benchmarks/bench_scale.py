@@ -10,9 +10,10 @@ Measured, all in one process unless said otherwise (issue 7):
   (arena side 1.5 m * sqrt(n / 2), ``swarm.constant_density_scenario``, grid
   of about 49 * n / 2 pucks), the 10,000-robot point with 100,000 pucks (a
   250 x 400 grid), plus the named point (10 robots, 490 pucks: 14 x 35 grid).
-  Each point steps a built world a fixed number of steps (world construction
-  is timed separately and excluded; there is no recording); median of the
-  repeats, in CPU time of this thread (``time.thread_time``) and wall time.
+  Each point steps a built world a fixed number of steps after
+  ``WARMUP_STEPS`` untimed ones (world construction is timed separately and
+  excluded; there is no recording); median of the repeats, in CPU time of
+  this thread (``time.thread_time``) and wall time.
 - ``canonical``: full ``swarm.run`` of the canonical scenario (2 robots, 49
   pucks, until one cluster or 8 h), median robot-steps/s over seeds.
 - ``numpy_baseline``: ``benchmarks/numpy_baseline.py`` against the engine on
@@ -65,6 +66,7 @@ NAMED_LARGE = (10000, 100_000)
 HEAVY = "immune_amygdala_advisor"
 HEAVY_FALLBACK = ("immune_amygdala", "immune")  # measured instead, with a note, if absent
 
+WARMUP_STEPS = 10                # untimed steps before each timed repeat of a scale point
 REBUILD_EVERY_S = 60.0           # s, swarm.run's default record interval (grid rebuild cadence)
 TARGET_COST_RATIO = 3.0          # cost/robot-step at (10k, 100k) over (10, 490)
 TARGET_CANONICAL = 2_000_000     # robot-steps/s on one core
@@ -136,12 +138,16 @@ def resolve(name: str) -> Any:
     return ctrl, ctrl.make_params()
 
 
-def step_world(world: swarm.World, ctrl: Any, params: Any, n_steps: int
+def step_world(world: swarm.World, ctrl: Any, params: Any, n_steps: int, warmup: int = 0
                ) -> tuple[float, float, int]:
-    """(cpu s, wall s, overflowed-grid rebuilds) of ``n_steps`` steps of a built world.
+    """(cpu s, wall s, overflowed-grid rebuilds) of ``n_steps`` steps of a built world,
+    timed after ``warmup`` untimed steps.
 
     Driven like ``swarm.run`` (chunks of one default record interval, the puck
-    grid rebuilt between chunks on overflow) but without recording."""
+    grid rebuilt between chunks on overflow) but without recording. The warm-up
+    keeps the first touches of freshly allocated arrays (page faults, cold
+    caches: a cost of construction, which is excluded too) out of the per-step
+    cost."""
     n = world.robots.xy.shape[0]
     memory = np.ascontiguousarray(ctrl.init_memory(params, n), dtype=np.float64)
     cparams = params_to_array(params)
@@ -152,10 +158,13 @@ def step_world(world: swarm.World, ctrl: Any, params: Any, n_steps: int
     chunk = steps_per(REBUILD_EVERY_S, world.wp.dt)
     status = world.scratch.status
     rebuilds = 0
-    c0, w0 = time.thread_time(), time.perf_counter()
     step = 0
-    while step < n_steps:
-        k = min(chunk, n_steps - step)
+    c0, w0 = time.thread_time(), time.perf_counter()
+    while step < warmup + n_steps:
+        if step == warmup:
+            c0, w0 = time.thread_time(), time.perf_counter()
+        end = warmup if step < warmup else warmup + n_steps
+        k = min(chunk - step % chunk, end - step)
         args = (step, k, world.seed, world.wp, world.robots, world.pucks, world.obst,
                 world.pgrid, world.rgrid, world.scratch, memory, cparams, world.mask_ones)
         done = loop(ctrl.decide, *args) if loop is not None else \
@@ -196,7 +205,7 @@ def measure_point(scenario: swarm.Scenario, name: str, budget: int, max_s: float
         b0 = time.perf_counter()
         world = swarm.World(scenario, 1 + r, senses_of(ctrl))
         builds.append(time.perf_counter() - b0)
-        c, w, nr = step_world(world, ctrl, params, steps)
+        c, w, nr = step_world(world, ctrl, params, steps, WARMUP_STEPS)
         cpu.append(c)
         wall.append(w)
         rebuilt.append(nr)
@@ -392,7 +401,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     sizes = tuple(int(v) for v in args.sizes.split(",")) if args.sizes else \
         ((2, 10, 100) if quick else SIZES)
     repeats = args.repeats or (1 if quick else 3)
-    budget = args.budget or (20_000 if quick else 2_000_000)
+    budget = args.budget or (20_000 if quick else 5_000_000)
     max_s = args.max_s or (1.0 if quick else 20.0)
     min_steps = 5 if quick else 20
     baseline_steps = args.baseline_steps or (200 if quick else 3000)
@@ -406,6 +415,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "quick": quick, "time_unit": "cpu = time.thread_time of this thread; wall = perf_counter",
         "config": {"sizes": list(sizes), "repeats": repeats, "budget_robot_steps": budget,
                    "max_cpu_s_per_repeat": max_s, "min_steps": min_steps,
+                   "warmup_steps": WARMUP_STEPS,
                    "baseline_steps": baseline_steps, "memory_robots": mem_n,
                    "density": "arena side 1.5 m * sqrt(n / 2); grid ~49 n / 2 pucks "
                               f"(constant_density_scenario), capped at {PUCK_CAP} "

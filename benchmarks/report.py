@@ -41,7 +41,7 @@ repeats, and every ratio uses numbers from one run. Single runs on this VM vary 
 
 ```sh
 python benchmarks/bench_engine.py --out benchmarks/bench_engine.json      # issue 2
-python benchmarks/bench_scale.py --budget 1000000 --max-s 10 --out benchmarks/bench_scale.json
+python benchmarks/bench_scale.py --max-s 10 --out benchmarks/bench_scale.json
 python benchmarks/plot_scale.py benchmarks/bench_scale.json benchmarks/bench_scale.png
 python benchmarks/bench_study.py --out benchmarks/bench_study.json        # issue 4
 python benchmarks/bench_controllers.py                                    # issue 3
@@ -73,20 +73,27 @@ out. CPU ns per robot-step (robot-steps/s):
 
 | target (issue 7) | measured | met? |
 |---|---|---|
-| cost per robot-step at (10,000, 100,000) <= 3x the cost at (10, 490) | {', '.join(f"{k} {v['ratio_cpu']:.0f}x" for k, v in cr.items())} | **{'yes' if all(v['ratio_cpu'] <= 3 for v in cr.values()) else 'no'}** |
+| cost per robot-step at (10,000, 100,000) <= 3x the cost at (10, 490) | {', '.join(f"{k} {v['ratio_cpu']:.1f}x" for k, v in cr.items())} | {'; '.join(f"{k}: **{'yes' if v['ratio_cpu'] <= 3 else 'no'}**" for k, v in cr.items())} |
 | canonical >= 2,000,000 robot-steps/s on one core | {c['robot_steps_per_s_cpu']:,.0f} | {'yes' if c['robot_steps_per_s_cpu'] >= 2e6 else 'no'} |
 | >= 20x the NumPy baseline, same scenario, same run | {nb['ratio_cpu']:.0f}x | {'yes' if nb['ratio_cpu'] >= 20 else 'no'} |
 | peak memory, 10,000 robots and 100,000 pucks, < 200 MB | {mem['peak_rss_mb']:.1f} MB, whole process ({mem['rss_after_imports_mb']:.1f} MB of it is the interpreter with numpy, numba and the loaded engine) | {'yes' if mem['peak_rss_mb'] < 200 else 'no'} |
 
 Where the cost goes at scale: every neighbour query (robot contacts, IR, scoop, puck ahead,
-cluster ahead, cluster labelling) goes through cell lists and costs O(1) per robot. The
-whole-arena concentration detectors cannot: each robot needs exact counts of all pucks in five
-sectors. Below 50,000 pucks they are counted by brute force (branch-free SIMD, ~1.4 ns per puck
-and robot), above it by the grid method (row prefix counts, puck-by-puck tests only in the cells
-a sector edge crosses, only the rows a sector's cone reaches): O(sqrt(pucks)) per robot and
-sector, but still tens of microseconds per robot at 100,000 pucks. Exact wedge counting at
-near-constant cost per robot would need a different data structure (linear-space half-plane
-range counting is O(sqrt n) per query at best), so the 3x target is not met.
+cluster ahead, cluster labelling) goes through cell lists and costs O(1) per robot, so the step
+of a controller that reads only local senses (random_walk, which declares no concentration
+sensing: `Controller.senses`, docs/engine.md) costs about the same per robot from 10 to 10,000
+robots. Each scale point is timed after {scale['config'].get('warmup_steps', 0)} untimed steps
+(the first touches of a freshly built world are a construction cost).
+
+The whole-arena concentration detectors cannot be O(1): each robot needs exact counts of all
+pucks in five sectors. Below 50,000 pucks they are counted by brute force (branch-free SIMD,
+~1.4 ns per puck and robot), above it by the grid method (row prefix counts, puck-by-puck tests
+only in the cells a sector edge crosses, only the rows a sector's cone reaches): O(sqrt(pucks))
+per robot and sector, as issue 7 asks ("sub-linear"), but still tens of microseconds per robot
+at 100,000 pucks. That term is what puts the controllers that read the detectors (the heaviest
+one above) far beyond 3x: exact wedge counting at near-constant cost per robot would need a
+different data structure (linear-space half-plane range counting is O(sqrt n) per query at
+best), and an approximation is not allowed (SPEC §1: exact counts).
 
 No parallel (prange) step is offered: every stage visits robots in index order, which is what
 makes runs identical across drivers and machines.

@@ -72,11 +72,15 @@ def test_an_unknown_sense_is_refused_with_the_valid_names():
                    decide=rw.decide, senses=3)
 
 
+class _NoParams(NamedTuple):
+    pass
+
+
 class _Sniffer(PythonController):
     """Steers toward the first sector's concentration reading: it reads the detectors."""
 
     name = "sniffer"
-    Params = NamedTuple("SnifferParams", [])
+    Params = _NoParams
 
     def decide(self, obs, memory, params, seed, robot, step, out):  # noqa: ANN001
         out[CMD_MODE] = MODE_HEADING
