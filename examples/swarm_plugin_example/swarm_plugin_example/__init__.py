@@ -109,4 +109,5 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
+    senses=frozenset(),   # never reads the concentration detectors: the engine skips them
 )
