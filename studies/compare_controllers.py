@@ -1,8 +1,16 @@
 """Which of the five controllers gathers the pucks into one cluster fastest?
 
 Question. On the canonical task (SPEC §1: 1.5 m arena, 49 pucks on a 7 × 7
-grid, 2 robots, 8 simulated hours at most), how long does each controller of
-SPEC §2 take until every puck lies in one cluster and none is held?
+grid, 2 robots), how long does each controller of SPEC §2 take until every
+puck lies in one cluster and none is held?
+
+Time limit. The chapter runs every experiment until the pucks form one cluster;
+a limit exists only to bound a run. SPEC §1's default of 8 simulated hours
+censors every random_walk run (it gathers in about a day and a half: median
+34.5 h on tuning seeds, 19 of 20 within 4 days), which would leave method 1
+without a single time to compare. The study therefore runs to
+``TIME_LIMIT_H`` = 96 simulated hours and also reports, per controller, how
+many runs finished within SPEC's 8 hours.
 
 Claims checked (SPEC §7):
 
@@ -52,6 +60,9 @@ QUICK_RUNS = 10           # runs per method of the quick start (about a minute h
 PROTOCOL_RUNS = 30        # runs per method in the chapter's protocol [seed]
 TRACED_RUNS = 1           # runs per method whose full records are kept (for snapshots)
 
+TIME_LIMIT_H = 96.0       # h, the study's cut-off: random_walk is rarely censored [default]
+SPEC_LIMIT_H = 8.0        # h, SPEC §1's default time limit, reported alongside
+
 #: The smoke task: 9 pucks in a 0.6 m arena, 5 simulated minutes.
 SMOKE_OVERRIDES = ("arena.width=0.6", "arena.height=0.6", "pucks.grid_rows=3",
                    "pucks.grid_cols=3", "time.limit_s=300.0", "time.record_every_s=30.0")
@@ -71,9 +82,11 @@ class Config(BaseModel):
 
 
 def scenario(smoke: bool = False) -> Scenario:
-    """The canonical task (SPEC §1), or the tiny smoke task."""
+    """The canonical task (SPEC §1) run to ``TIME_LIMIT_H``, or the tiny smoke task."""
     scen = Scenario()
-    return apply_overrides(scen, list(SMOKE_OVERRIDES)) if smoke else scen
+    if smoke:
+        return apply_overrides(scen, list(SMOKE_OVERRIDES))
+    return apply_overrides(scen, [f"time.limit_s={TIME_LIMIT_H * 3600.0!r}"])
 
 
 def group_scenario(config: dict, group: str) -> Scenario:
@@ -160,6 +173,7 @@ def summarize(out: str | Path) -> str:
     rows, desc = _common.describe_rows(res, groups, limit_min,
                                        BASELINE if BASELINE in groups else None)
     lines += rows + ["", _common.CENSORING_NOTE, ""]
+    lines += within_rows(res, groups, limit_min)
     lines += ["## Pairwise Mann–Whitney U tests (two-sided, Holm over all pairs)", ""]
     prow, tests = _common.pairwise_rows(res, groups)
     lines += prow + [""]
@@ -209,6 +223,23 @@ def summarize(out: str | Path) -> str:
     text = "\n".join(lines)
     (out / "summary.md").write_text(text, encoding="utf-8")
     return text
+
+
+def within_rows(res: dict, groups: tuple[str, ...], limit_min: float) -> list[str]:
+    """Runs per controller that finished within SPEC's 8 h and within this study's limit."""
+    spec_min = SPEC_LIMIT_H * 60.0
+    lines = [f"Runs that formed one cluster within SPEC §1's default limit ({SPEC_LIMIT_H:.0f} h) "
+             f"and within this study's limit ({limit_min / 60:.0f} h):", "",
+             f"| group | within {SPEC_LIMIT_H:.0f} h | within {limit_min / 60:.0f} h |",
+             "|---|---|---|"]
+    for g in groups:
+        t = [float(x) for x, gg, st in zip(res["foraging_time_min"], res["group"],
+                                           res["status"], strict=True)
+             if gg == g and st == "ok"]
+        done = [x for x in t if np.isfinite(x)]
+        lines.append(f"| {g} | {sum(x <= spec_min for x in done)} of {len(t)} | "
+                     f"{len(done)} of {len(t)} |")
+    return lines + [""]
 
 
 def fmt_med(values: list[float]) -> str:
