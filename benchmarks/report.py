@@ -86,12 +86,12 @@ robots. Each scale point is timed after {scale['config'].get('warmup_steps', 0)}
 (the first touches of a freshly built world are a construction cost).
 
 The whole-arena concentration detectors cannot be O(1): each robot needs exact counts of all
-pucks in five sectors. Below 50,000 pucks they are counted by brute force (branch-free SIMD,
-~1.4 ns per puck and robot), above it by the grid method (row prefix counts, puck-by-puck tests
-only in the cells a sector edge crosses, only the rows a sector's cone reaches): O(sqrt(pucks))
-per robot and sector, as issue 7 asks ("sub-linear"), but still tens of microseconds per robot
-at 100,000 pucks. That term is what puts the controllers that read the detectors (the heaviest
-one above) far beyond 3x: exact wedge counting at near-constant cost per robot would need a
+pucks in five sectors. Below 7,000 pucks they are counted by brute force (branch-free SIMD,
+~1.1 ns per puck and robot), above it by the grid method (row by row: puck-by-puck tests only
+in the cells a sector edge crosses, prefix counts for the runs of cells between them):
+O(sqrt(pucks)) per robot for the five sectors together, as issue 7 asks ("sub-linear"), but
+still tens of microseconds per robot at 100,000 pucks. That term is what puts the controllers
+that read the detectors (the heaviest one above) far beyond 3x: exact wedge counting at near-constant cost per robot would need a
 different data structure (linear-space half-plane range counting is O(sqrt n) per query at
 best), and an approximation is not allowed (SPEC §1: exact counts).
 

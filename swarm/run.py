@@ -105,6 +105,8 @@ class World:
             sector_geom=sector_geometry(SECTOR_CENTRES, wp.sector_half),
             sector_edges=edges, sector_lookup=lookup, ws=np.zeros((5, 6)),
             cand=np.zeros(n, np.int64), near=np.zeros(max(p, 1), np.int32),
+            conc_dirs=np.zeros((len(edges), 2)),
+            conc_spans=np.zeros((len(edges), 2), np.int64),
             events=np.zeros(N_EVENTS, np.int64),
             status=np.zeros(4, np.int64))
         self.mask_ones = np.ones(n, np.int64)
@@ -119,7 +121,8 @@ class World:
         sc = self.scratch
         build_robot_grid(self.robots, self.rgrid, self.mask_ones)
         sense_all(step, self.wp, sc.sector_geom, sc.sector_edges, sc.sector_lookup, self.robots,
-                  self.pucks, self.obst, self.pgrid, self.rgrid, sc.obs, sc.ws, sc.near)
+                  self.pucks, self.obst, self.pgrid, self.rgrid, sc.obs, sc.ws, sc.near,
+                  sc.conc_dirs, sc.conc_spans)
         return sc.obs.copy()
 
     def act(self, cmd: np.ndarray) -> None:

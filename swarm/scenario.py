@@ -128,8 +128,8 @@ class Engine(_Section):
         4, ge=1, description="pucks per grid cell before overflow; a full cell doubles it "
         "[default: cells hold ~1 puck, piles grow the capacity]")
     conc_grid_min_pucks: int = Field(
-        50_000, ge=0, description="pucks from which concentration uses the grid method (same "
-        "counts; faster from ~50,000 pucks here) [default, measured crossover]")
+        7_000, ge=0, description="pucks from which concentration uses the grid method (same "
+        "counts; faster from ~7,000 pucks here) [default, measured crossover]")
 
 
 class Scenario(_Section):

@@ -93,6 +93,8 @@ class Scratch(NamedTuple):
     ws: np.ndarray           # (5, 6) sector vectors of the current robot
     cand: np.ndarray         # (n,) int64 candidate robots of a move
     near: np.ndarray         # (p,) int32 candidate pucks of a query
+    conc_dirs: np.ndarray    # (B, 2) sector edges in the world frame (concentration)
+    conc_spans: np.ndarray   # (B, 2) int64 cell columns those edges cross in a row
     events: np.ndarray       # (N_EVENTS,) int64 cumulative counters
     status: np.ndarray       # (4,) int64
 
@@ -242,7 +244,8 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
         step = step0 + s
         build_robot_grid(robots, rgrid, mask_ones)
         sense_all(step, wp, scratch.sector_geom, scratch.sector_edges, scratch.sector_lookup,
-                  robots, pucks, obst, pgrid, rgrid, obs, scratch.ws, scratch.near)
+                  robots, pucks, obst, pgrid, rgrid, obs, scratch.ws, scratch.near,
+                  scratch.conc_dirs, scratch.conc_spans)
         for i in range(n):
             decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])
             f = check_command(cmd[i], wp.v_max, wp.omega_max)

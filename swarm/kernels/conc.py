@@ -6,14 +6,16 @@ Two exact methods, chosen by the number of pucks:
   and classified against the sector edges. Branch-free, on SIMD lanes (puck
   positions are Fortran-ordered); O(pucks) per robot, the fastest below a few
   thousand pucks.
-- ``concentration_counts_grid``: the puck grid's per-row prefix counts give the
-  pucks of every cell that lies entirely inside a sector in O(1) per row run;
-  only the cells a sector edge crosses are resolved puck by puck. With about
-  one puck per cell on a G x G grid this costs O(G) = O(sqrt(pucks)) per robot
-  and sector. A cell counts as "inside" only with a margin of ``MARGIN`` m
-  from the edge lines, so any puck whose classification could depend on
-  rounding is classified by the same per-puck test as the first method: both
-  give identical counts.
+- ``concentration_counts_grid``: row by row over the puck grid. In a row of
+  cells above (below) the robot only the sector edges pointing up (down) pass,
+  each through a few cells; those cells are resolved puck by puck, and every
+  run of cells between them lies wholly in one sector (or in none) and is
+  counted from the row's prefix counts. With about one puck per cell on a
+  G x G grid this costs O(G) = O(sqrt(pucks)) per robot for all five sectors
+  together. A cell counts as off an edge only with a margin of ``MARGIN`` m,
+  and the robot's own row is resolved puck by puck, so any puck whose
+  classification could depend on rounding is classified by the same per-puck
+  test as the first method: both give identical counts.
 
 A puck lies in sector k when its bearing is in ``(lo_k, hi_k]``:
 ``cross(lo_k, d) > 0`` and ``cross(hi_k, d) <= 0`` (sectors narrower than 180
@@ -26,10 +28,10 @@ import numpy as np
 from numba import njit
 
 from controllers.api import OBS_CONC
-from swarm.kernels.collide import ray_box_exit
 
 N_SECTORS = 5
 MARGIN = 1e-9   # m: cells closer than this to an edge line are resolved puck by puck
+APEX_PAD = 1e-6  # m: a row band this close to the robot's y is resolved puck by puck
 
 
 @njit(cache=True, _nrt=False)
@@ -166,86 +168,99 @@ def _half_plane_columns(ux, uy, sigma, ax, ay, y0, y1, h, nx):
 
 
 @njit(cache=True, _nrt=False)
-def _resolve(cy, cx0, cx1, k, x, y, c, s, edges, lookup, tiled, puck_xy, g_counts, g_items,
-             nx):
-    """Pucks of cells cx0..cx1 of row cy that lie in sector k, one by one."""
-    n = 0
+def _resolve_into(cy, cx0, cx1, x, y, c, s, edges, lookup, tiled, puck_xy, g_counts, g_items,
+                  nx, out, row):
+    """Add the pucks of cells cx0..cx1 of row cy to their sectors, one by one."""
     for cx in range(cx0, cx1 + 1):
         cc = cy * nx + cx
         for i in range(g_counts[cc]):
             q = g_items[cc, i]
             dx = puck_xy[q, 0] - x
             dy = puck_xy[q, 1] - y
-            if puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled) == k:
-                n += 1
-    return n
+            k = puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled)
+            if k >= 0:
+                out[row, OBS_CONC + k] += 1.0
 
 
 @njit(cache=True, _nrt=False)
-def _cone_rows(x, y, lx, ly, hx, hy, h, nx, ny):
-    """Rows (inclusive range) that the sector cone between edges lo and hi can reach.
-
-    The cone clipped to the grid is a convex polygon; its y-extent spans its
-    vertices: the apex, the two edge rays' exits and the grid corners inside the
-    cone. One row of slack on each side covers the cells the margin admits.
-    """
-    xmax = nx * h
-    ymax = ny * h
-    y_lo = y
-    y_hi = y
-    for e in range(2):
-        dx, dy = (lx, ly) if e == 0 else (hx, hy)
-        ye = y + ray_box_exit(x, y, dx, dy, xmax, ymax) * dy
-        y_lo = min(y_lo, ye)
-        y_hi = max(y_hi, ye)
-    for k in range(4):
-        cx = 0.0 if k % 2 == 0 else xmax
-        cy = 0.0 if k < 2 else ymax
-        px = cx - x
-        py = cy - y
-        if lx * py - ly * px >= 0.0 and hx * py - hy * px <= 0.0:
-            y_lo = min(y_lo, cy)
-            y_hi = max(y_hi, cy)
-    r0 = int(math.floor(y_lo / h)) - 1
-    r1 = int(math.floor(y_hi / h)) + 1
-    return max(r0, 0), min(r1, ny - 1)
+def _crossed_columns(ux, uy, x, y, y0, y1, h, nx):
+    """Columns of the row band [y0, y1] that the line through (x, y) along (ux, uy)
+    may cross: within ``MARGIN`` of it (inclusive range, empty when first > last)."""
+    full0, full1, cand0, cand1 = _half_plane_columns(ux, uy, 1.0, x, y, y0, y1, h, nx)
+    if cand0 > cand1:
+        return 1, 0
+    if full0 > full1:
+        return cand0, cand1
+    if full1 == cand1:          # the inside is to the right: crossed cells precede it
+        return cand0, full0 - 1
+    return full1 + 1, cand1     # the inside is to the left: crossed cells follow it
 
 
 @njit(cache=True, _nrt=False)
-def concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, puck_holder, g_counts,
-                              g_items, g_shape, g_cell, row_prefix, out, row):
+def concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_items, g_shape,
+                              g_cell, row_prefix, dirs, spans, out, row):
     """Exact counts per sector from the puck grid (see the module docstring).
 
-    ws (5, 6): the sectors' edge vectors in the world frame (``world_sectors``).
-    The grid must hold every floor puck (no overflow).
+    Row by row: in a band of cells above (below) the robot, only the boundary
+    rays pointing up (down) pass, each through a few cells. Those cells are
+    resolved puck by puck; every run of cells between them lies wholly in one
+    sector (or behind the robot), found from one point of the run, and is
+    counted from the row's prefix counts. The robot's own row is resolved puck
+    by puck. Each crossed cell is visited once, for all sectors together.
+
+    dirs (B, 2) float64 and spans (B, 2) int64 are scratch buffers (B sector
+    edges). The grid must hold every floor puck (no overflow).
     """
     nx = g_shape[0]
     ny = g_shape[1]
     h = g_cell[0]
     tiled = is_tiled(edges, lookup)
+    n_edges = edges.shape[0]
+    # boundary rays in the world frame: the sector edges. The sectors lie within
+    # +-90 deg (``sector_boundaries``), so the line bounding the front half-plane is
+    # either an edge (sectors that tile it) or divides two regions in no sector.
+    for e in range(n_edges):
+        dirs[e, 0] = c * edges[e, 0] - s * edges[e, 1]
+        dirs[e, 1] = s * edges[e, 0] + c * edges[e, 1]
     for k in range(N_SECTORS):
-        lx, ly, hx, hy = ws[k, 0], ws[k, 1], ws[k, 2], ws[k, 3]
-        total = 0
-        row0, row1 = _cone_rows(x, y, lx, ly, hx, hy, h, nx, ny)
-        for cy in range(row0, row1 + 1):
-            y0 = cy * h
-            y1 = y0 + h
-            a0, a1, b0, b1 = _half_plane_columns(lx, ly, 1.0, x, y, y0, y1, h, nx)
-            e0, e1, f0, f1 = _half_plane_columns(hx, hy, -1.0, x, y, y0, y1, h, nx)
-            cand0 = max(b0, f0)
-            cand1 = min(b1, f1)
-            if cand0 > cand1:
-                continue
-            full0 = max(a0, e0)
-            full1 = min(a1, e1)
-            if full0 <= full1:
-                total += row_prefix[cy, full1 + 1] - row_prefix[cy, full0]
-                # partly-inside cells on either side of the full run
-                total += _resolve(cy, cand0, min(full0 - 1, cand1), k, x, y, c, s, edges,
-                                  lookup, tiled, puck_xy, g_counts, g_items, nx)
-                total += _resolve(cy, max(full1 + 1, cand0), cand1, k, x, y, c, s, edges,
-                                  lookup, tiled, puck_xy, g_counts, g_items, nx)
-            else:
-                total += _resolve(cy, cand0, cand1, k, x, y, c, s, edges, lookup, tiled,
-                                  puck_xy, g_counts, g_items, nx)
-        out[row, OBS_CONC + k] = total
+        out[row, OBS_CONC + k] = 0.0
+    last = nx - 1
+    for cy in range(ny):
+        y0 = cy * h
+        y1 = y0 + h
+        if y0 - APEX_PAD <= y <= y1 + APEX_PAD:
+            _resolve_into(cy, 0, last, x, y, c, s, edges, lookup, tiled, puck_xy, g_counts,
+                          g_items, nx, out, row)
+            continue
+        upper = y0 > y
+        n_spans = 0
+        for e in range(n_edges):
+            uy = dirs[e, 1]
+            if (upper and uy > 0.0) or (not upper and uy < 0.0):
+                a, b = _crossed_columns(dirs[e, 0], uy, x, y, y0, y1, h, nx)
+                if a <= b:
+                    # insertion by first column keeps the spans sorted
+                    j = n_spans
+                    while j > 0 and spans[j - 1, 0] > a:
+                        spans[j, 0] = spans[j - 1, 0]
+                        spans[j, 1] = spans[j - 1, 1]
+                        j -= 1
+                    spans[j, 0] = a
+                    spans[j, 1] = b
+                    n_spans += 1
+        pos = 0          # first column not yet counted
+        ym = 0.5 * (y0 + y1)
+        for j in range(n_spans + 1):
+            a = spans[j, 0] if j < n_spans else last + 1
+            b = spans[j, 1] if j < n_spans else last
+            if a > pos:
+                # cells pos..a-1 lie off every boundary ray: one sector, or none
+                dx = 0.5 * (pos + a) * h - x
+                dy = ym - y
+                k = puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled)
+                if k >= 0:
+                    out[row, OBS_CONC + k] += row_prefix[cy, a] - row_prefix[cy, pos]
+            if b >= pos:
+                _resolve_into(cy, max(a, pos), b, x, y, c, s, edges, lookup, tiled, puck_xy,
+                              g_counts, g_items, nx, out, row)
+                pos = b + 1

@@ -216,10 +216,11 @@ def pucks_within(px, py, dist, puck_xy, near, n_near):
 
 @njit(cache=True, _nrt=False)
 def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid, obs, ws,
-              near):
+              near, conc_dirs, conc_spans):
     """Fill one observation row per robot (the 'sense' stage).
 
-    ws (5, 6) and near (n_pucks,) are scratch buffers.
+    ws (5, 6), near (n_pucks,), conc_dirs (B, 2) and conc_spans (B, 2) are
+    scratch buffers (B sector edges).
     """
     rxy = robots.xy
     rcs = robots.cs
@@ -248,18 +249,16 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
         th = theta[i]
         c = rcs[i, 0]
         s = rcs[i, 1]
-        have_ws = ir_bits(i, x, y, c, s, sector_geom, ws, wp.ir_reach, wp.robot_radius,
-                          wp.width, wp.height, circles, rects, rxy, r_start, r_items, r_shape,
-                          r_cell, obs, i)
+        ir_bits(i, x, y, c, s, sector_geom, ws, wp.ir_reach, wp.robot_radius, wp.width,
+                wp.height, circles, rects, rxy, r_start, r_items, r_shape, r_cell, obs, i)
         if wp.sense_concentration == 0.0:
             for k in range(N_SECTORS):
                 obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
         else:
             if g_shape[2] == 0 and puck_xy.shape[0] >= wp.conc_grid_min_pucks:
-                ensure_world_sectors(have_ws, sector_geom, c, s, ws)
-                concentration_counts_grid(x, y, c, s, ws, edges, lookup, puck_xy, holder,
-                                          g_counts, g_items, g_shape, g_cell, pgrid.row_prefix,
-                                          obs, i)
+                concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_items,
+                                          g_shape, g_cell, pgrid.row_prefix, conc_dirs,
+                                          conc_spans, obs, i)
             else:
                 concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder, obs, i)
             total = 0.0

@@ -73,3 +73,32 @@ def test_an_overflowing_grid_falls_back_to_the_exact_scan():
     grid.pgrid.shape[2] = 1  # as after an insert into a full cell, before the rebuild
     assert np.array_equal(brute.sense()[:, OBS_CONC:OBS_CONC + 5],
                           grid.sense()[:, OBS_CONC:OBS_CONC + 5])
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10**6), st.floats(-math.pi, math.pi), st.integers(0, 3),
+       st.sampled_from([36.0, 30.0, 12.0]))
+def test_robots_on_cell_borders_and_sectors_with_gaps(seed, theta, where, width_deg):
+    # robots exactly on grid lines (the row bands' borders, a cell corner), pucks on the
+    # robot's own row and on cell borders; sectors narrower than 36 deg leave gaps
+    rng = np.random.default_rng(seed)
+    side = 1.5
+    base = swarm.scenario.build_scenario({
+        "arena": {"width": side, "height": side},
+        "robots": {"count": 1},
+        "pucks": {"layout": "random", "count": 300},
+        "sensors": {"sector_width_deg": width_deg},
+    })
+    brute = World(swarm.apply_overrides(base, ["engine.conc_grid_min_pucks=1000000000"]), seed)
+    grid = World(swarm.apply_overrides(base, ["engine.conc_grid_min_pucks=0"]), seed)
+    h = grid.pgrid.cell[0]
+    k = int(rng.integers(3, int(side / h) - 3))
+    x, y = [(k * h, 0.7), (0.7, k * h), (k * h, k * h), (0.7 + h / 3, k * h + 1e-9)][where]
+    for w in (brute, grid):
+        w.robots.xy[0] = (x, y)
+        w.robots.theta[0] = theta
+        w.robots.cs[0] = (math.cos(theta), math.sin(theta))
+    a = brute.sense()[:, OBS_CONC:OBS_CONC + 5]
+    b = grid.sense()[:, OBS_CONC:OBS_CONC + 5]
+    assert a.sum() > 0
+    assert np.array_equal(a, b)
