@@ -6,11 +6,11 @@ lives in a robot's memory row, at offsets given by a ``NetLayout``:
 - ``A``    (n,)        concentrations A_i (the state)
 - ``a``    (n,)        squashed concentrations a_i = 1 / (1 + exp(0.5 - A_i))
 - ``M``    the designed stimulation/suppression matrix m_ij (n, n), stored as
-           the rows of K = M^T - M (the net coefficient of a_j in antibody
-           i's network term) in compressed form: n + 1 row starts, then
-           (j, K_ij) pairs of the non-zero entries
+           K^T where K = M^T - M (K_ij is the net coefficient of a_j in
+           antibody i's network term): n rows of n, row j holding K_ij for
+           every i
 - ``P``    the paratopes (n, n_ag), m_i = sum_k P_ik g_k is antibody i's affinity
-           to the antigen g; stored sparse the same way
+           to the antigen g; stored as P^T (n_ag rows of n)
 - ``gain`` (n,)        a multiplier of each antibody's antigen stimulation
                        (1 by default; the artificial amygdala scales the
                        goal-following ones)
@@ -18,11 +18,13 @@ lives in a robot's memory row, at offsets given by a ``NetLayout``:
 - ``g``    (n_ag,)     the current antigen, written by the controller each step
 - ``m``    (n,)        the affinities of the last step (kept for inspection)
 - ``acc``  (n,)        scratch: the concentrations at the end of a sub-step
+- ``net``  (n,)        scratch: the network terms sum_j K_ij a_j of a sub-step
 
-The matrices are sparse (the navigator's 12 x 12 m_ij has 21 non-zero
-entries), so the kernel loops over the stored entries only, row by row with
-the sum in a register: a dense loop cost the heaviest controller half its
-speed.
+The matrices are stored transposed so that the kernel accumulates the terms of
+all n antibodies at once, one column j at a time: a straight loop over n
+contiguous entries that the compiler unrolls and vectorises. Every sum still
+runs over j (or k) in ascending order, as a row-by-row loop would, so the
+results do not depend on the layout.
 
 The dynamics (SPEC §2.3, Farmer's equation as used by Ishiguro et al.)::
 
@@ -69,6 +71,7 @@ class NetLayout(NamedTuple):
     g: int
     m: int
     acc: int
+    net: int
     end: int
 
 
@@ -76,8 +79,8 @@ def layout(n: int, n_ag: int, start: int) -> NetLayout:
     """The layout of a network of ``n`` antibodies and ``n_ag`` epitopes from ``start``."""
     o = start
     offs = {}
-    for name, size in (("A", n), ("a", n), ("M", n + 1 + 2 * n * n), ("P", 1 + 3 * n * n_ag),
-                       ("gain", n), ("rank", n), ("g", n_ag), ("m", n), ("acc", n)):
+    for name, size in (("A", n), ("a", n), ("M", n * n), ("P", n_ag * n), ("gain", n),
+                       ("rank", n), ("g", n_ag), ("m", n), ("acc", n), ("net", n)):
         offs[name] = o
         o += size
     return NetLayout(n=n, n_ag=n_ag, end=o, **offs)
@@ -92,52 +95,25 @@ def write_network(row: np.ndarray, lay: NetLayout, M: np.ndarray, P: np.ndarray,
                          f"n={n}, n_ag={n_ag}")
     row[lay.A:lay.A + n] = A0
     row[lay.a:lay.a + n] = squash(A0)
-    _write_rows(row, lay.M, M.T - M)
-    _write_sparse(row, lay.P, P)
+    row[lay.M:lay.M + n * n] = (M.T - M).T.ravel()   # K^T, row j = column j of K
+    row[lay.P:lay.P + n_ag * n] = P.T.ravel()
     row[lay.gain:lay.gain + n] = 1.0
     row[lay.rank:lay.rank + n] = rank
     row[lay.g:lay.g + n_ag] = 0.0
     row[lay.m:lay.m + n] = 0.0
     row[lay.acc:lay.acc + n] = 0.0
-
-
-def _write_sparse(row: np.ndarray, off: int, X: np.ndarray) -> None:
-    """Non-zero entries of X as a count then (i, j, x_ij) triples, row-major order."""
-    ii, jj = np.nonzero(X)
-    row[off] = len(ii)
-    for e, (i, j) in enumerate(zip(ii, jj, strict=True)):
-        row[off + 1 + 3 * e:off + 4 + 3 * e] = (i, j, X[i, j])
-
-
-def _write_rows(row: np.ndarray, off: int, K: np.ndarray) -> None:
-    """K's rows in compressed form at off: n + 1 row starts (absolute), then (j, K_ij)."""
-    n = K.shape[0]
-    pos = off + n + 1
-    for i in range(n):
-        row[off + i] = pos
-        for j in np.nonzero(K[i])[0]:
-            row[pos] = j
-            row[pos + 1] = K[i, j]
-            pos += 2
-    row[off + n] = pos
+    row[lay.net:lay.net + n] = 0.0
 
 
 def net_matrix(row: np.ndarray, off: int, n: int) -> np.ndarray:
-    """The stored K = M^T - M back as a dense (n, n) array (for inspection and tests)."""
-    K = np.zeros((n, n))
-    for i in range(n):
-        for b in range(int(row[off + i]), int(row[off + i + 1]), 2):
-            K[i, int(row[b])] = row[b + 1]
-    return K
+    """The stored K = M^T - M back as an (n, n) array (for inspection and tests)."""
+    return row[off:off + n * n].reshape(n, n).T.copy()
 
 
 def dense(row: np.ndarray, off: int, shape: tuple[int, int]) -> np.ndarray:
-    """A stored sparse matrix back as a dense array (for inspection and tests)."""
-    X = np.zeros(shape)
-    for e in range(int(row[off])):
-        i, j, x = row[off + 1 + 3 * e:off + 4 + 3 * e]
-        X[int(i), int(j)] = x
-    return X
+    """The stored paratopes P back as an (n, n_ag) array (for inspection and tests)."""
+    n, n_ag = shape
+    return row[off:off + n_ag * n].reshape(n_ag, n).T.copy()
 
 
 @njit(cache=True, _nrt=False)
@@ -147,18 +123,21 @@ def squash(A):
 
 
 @njit(cache=True, _nrt=False)
-def affinities(mem, n, oP, og, om):
-    """m_i = sum_k P_ik g_k into mem[om:om + n] (P sparse at oP)."""
+def affinities(mem, n, n_ag, oP, og, om):
+    """m_i = sum_k P_ik g_k into mem[om:om + n] (P^T at oP)."""
     for i in range(n):
         mem[om + i] = 0.0
-    for e in range(int(mem[oP])):
-        b = oP + 1 + 3 * e
-        mem[om + int(mem[b])] += mem[b + 2] * mem[og + int(mem[b + 1])]
+    for k in range(n_ag):
+        gk = mem[og + k]
+        if gk != 0.0:
+            row = oP + k * n
+            for i in range(n):
+                mem[om + i] += mem[row + i] * gk
 
 
 @njit(cache=True, _nrt=False)
-def integrate(mem, n, oA, oa, oM, oP, ogain, og, om, oacc, alpha, beta, k, dt, n_sub,
-              A_lo, A_hi):
+def integrate(mem, n, n_ag, oA, oa, oM, oP, ogain, og, om, oacc, onet, alpha, beta, k, dt,
+              n_sub, A_lo, A_hi):
     """Advance the concentrations by dt (s) in n_sub Euler sub-steps, then refresh a.
 
     The a_j of a sub-step are those at its start (a synchronous update), so the
@@ -166,15 +145,19 @@ def integrate(mem, n, oA, oa, oM, oP, ogain, og, om, oacc, alpha, beta, k, dt, n
     squash(A), recomputed only for antibodies whose A moved (``write_network``
     sets it), which saves most of the exponentials.
     """
-    affinities(mem, n, oP, og, om)
+    affinities(mem, n, n_ag, oP, og, om)
     h = dt / n_sub
     for _ in range(n_sub):
+        # alpha (sum_j m_ji a_j - sum_k m_ik a_k) = alpha sum_j K_ij a_j, for all i at once
         for i in range(n):
-            # alpha (sum_j m_ji a_j - sum_k m_ik a_k) = alpha sum_j K_ij a_j
-            net = 0.0
-            for b in range(int(mem[oM + i]), int(mem[oM + i + 1]), 2):
-                net += mem[b + 1] * mem[oa + int(mem[b])]
-            rate = alpha * net + beta * mem[ogain + i] * mem[om + i] - k
+            mem[onet + i] = 0.0
+        for j in range(n):
+            aj = mem[oa + j]
+            row = oM + j * n
+            for i in range(n):
+                mem[onet + i] += mem[row + i] * aj
+        for i in range(n):
+            rate = alpha * mem[onet + i] + beta * mem[ogain + i] * mem[om + i] - k
             mem[oacc + i] = min(max(mem[oA + i] + h * rate * mem[oa + i], A_lo), A_hi)
         moved = False
         for i in range(n):
