@@ -105,31 +105,31 @@ def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
     e3x, e3y = edges[3, 0], edges[3, 1]
     e4x, e4y = edges[4, 0], edges[4, 1]
     # m counts the inner edges strictly passed; in front, m + 1 edges are passed
-    # (edge 0 at -90 deg always), so count c_{m+1} maps to sector lookup[m + 1].
-    # Positions are Fortran-ordered (x and y each contiguous) so this loop runs
-    # on SIMD lanes.
-    c1 = c2 = c3 = c4 = c5 = 0  # integer sums: associative, so the loop vectorises
+    # (edge 0 at -90 deg always), so a puck with count m lies in sector lookup[m + 1].
+    # The edges are sorted by angle and 36 deg apart, so a front direction that
+    # passes edge j has passed every edge before it: the number of pucks with
+    # m >= j is the sum of edge j's flags, and each sector's count is a difference
+    # of two such sums. Positions are Fortran-ordered (x and y each contiguous) so
+    # this loop runs on SIMD lanes.
+    g0 = g1 = g2 = g3 = g4 = 0  # integer sums: associative, so the loop vectorises
     for p in range(puck_xy.shape[0]):
         dx = puck_xy[p, 0] - x
         dy = puck_xy[p, 1] - y
         fx = c * dx + s * dy
         fy = -s * dx + c * dy
         ok = np.int64(puck_holder[p] < 0) & np.int64((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
-        m = np.int64(e1x * fy - e1y * fx > 0.0) + np.int64(e2x * fy - e2y * fx > 0.0) \
-            + np.int64(e3x * fy - e3y * fx > 0.0) + np.int64(e4x * fy - e4y * fx > 0.0)
-        c1 += ok & np.int64(m == 0)
-        c2 += ok & np.int64(m == 1)
-        c3 += ok & np.int64(m == 2)
-        c4 += ok & np.int64(m == 3)
-        c5 += ok & np.int64(m == 4)
+        g0 += ok
+        g1 += ok & np.int64(e1x * fy - e1y * fx > 0.0)
+        g2 += ok & np.int64(e2x * fy - e2y * fx > 0.0)
+        g3 += ok & np.int64(e3x * fy - e3y * fx > 0.0)
+        g4 += ok & np.int64(e4x * fy - e4y * fx > 0.0)
     for k in range(N_SECTORS):
         out[row, OBS_CONC + k] = 0.0
-    out[row, OBS_CONC + lookup[1]] += c1
-    out[row, OBS_CONC + lookup[2]] += c2
-    out[row, OBS_CONC + lookup[3]] += c3
-    out[row, OBS_CONC + lookup[4]] += c4
-    out[row, OBS_CONC + lookup[5]] += c5
-
+    out[row, OBS_CONC + lookup[1]] += g0 - g1
+    out[row, OBS_CONC + lookup[2]] += g1 - g2
+    out[row, OBS_CONC + lookup[3]] += g2 - g3
+    out[row, OBS_CONC + lookup[4]] += g3 - g4
+    out[row, OBS_CONC + lookup[5]] += g4
 
 
 @njit(cache=True, _nrt=False)
