@@ -18,7 +18,11 @@ lives in a robot's memory row, at offsets given by a ``NetLayout``:
 - ``g``    (n_ag,)     the current antigen, written by the controller each step
 - ``m``    (n,)        the affinities of the last step (kept for inspection)
 - ``acc``  (n,)        scratch: the concentrations at the end of a sub-step
-- ``net``  (n,)        scratch: the network terms sum_j K_ij a_j of a sub-step
+- ``net``  (n,)        the network terms sum_j K_ij a_j of the current a
+- ``fresh`` (1,)       1 when ``net`` was summed from the current a: the
+                       last sub-step moved no antibody, so the next one can
+                       reuse it (``write_network`` clears it; so must any code
+                       that writes ``a`` itself)
 
 The matrices are stored transposed so that the kernel accumulates the terms of
 all n antibodies at once, one column j at a time: a straight loop over n
@@ -72,6 +76,7 @@ class NetLayout(NamedTuple):
     m: int
     acc: int
     net: int
+    fresh: int
     end: int
 
 
@@ -80,7 +85,7 @@ def layout(n: int, n_ag: int, start: int) -> NetLayout:
     o = start
     offs = {}
     for name, size in (("A", n), ("a", n), ("M", n * n), ("P", n_ag * n), ("gain", n),
-                       ("rank", n), ("g", n_ag), ("m", n), ("acc", n), ("net", n)):
+                       ("rank", n), ("g", n_ag), ("m", n), ("acc", n), ("net", n), ("fresh", 1)):
         offs[name] = o
         o += size
     return NetLayout(n=n, n_ag=n_ag, end=o, **offs)
@@ -103,6 +108,7 @@ def write_network(row: np.ndarray, lay: NetLayout, M: np.ndarray, P: np.ndarray,
     row[lay.m:lay.m + n] = 0.0
     row[lay.acc:lay.acc + n] = 0.0
     row[lay.net:lay.net + n] = 0.0
+    row[lay.fresh] = 0.0
 
 
 def net_matrix(row: np.ndarray, off: int, n: int) -> np.ndarray:
@@ -136,26 +142,29 @@ def affinities(mem, n, n_ag, oP, og, om):
 
 
 @njit(cache=True, _nrt=False)
-def integrate(mem, n, n_ag, oA, oa, oM, oP, ogain, og, om, oacc, onet, alpha, beta, k, dt,
-              n_sub, A_lo, A_hi):
+def integrate(mem, n, n_ag, oA, oa, oM, oP, ogain, og, om, oacc, onet, ofresh, alpha, beta,
+              k, dt, n_sub, A_lo, A_hi):
     """Advance the concentrations by dt (s) in n_sub Euler sub-steps, then refresh a.
 
     The a_j of a sub-step are those at its start (a synchronous update), so the
     result does not depend on the antibody order. Invariant: mem[oa:] always holds
     squash(A), recomputed only for antibodies whose A moved (``write_network``
-    sets it), which saves most of the exponentials.
+    sets it), which saves most of the exponentials; the network terms are summed
+    again only after some a_j moved (``fresh``), which saves most of the sums.
     """
     affinities(mem, n, n_ag, oP, og, om)
     h = dt / n_sub
     for _ in range(n_sub):
-        # alpha (sum_j m_ji a_j - sum_k m_ik a_k) = alpha sum_j K_ij a_j, for all i at once
-        for i in range(n):
-            mem[onet + i] = 0.0
-        for j in range(n):
-            aj = mem[oa + j]
-            row = oM + j * n
+        if mem[ofresh] == 0.0:
+            # alpha (sum_j m_ji a_j - sum_k m_ik a_k) = alpha sum_j K_ij a_j, for all i
             for i in range(n):
-                mem[onet + i] += mem[row + i] * aj
+                mem[onet + i] = 0.0
+            for j in range(n):
+                aj = mem[oa + j]
+                row = oM + j * n
+                for i in range(n):
+                    mem[onet + i] += mem[row + i] * aj
+            mem[ofresh] = 1.0
         for i in range(n):
             rate = alpha * mem[onet + i] + beta * mem[ogain + i] * mem[om + i] - k
             mem[oacc + i] = min(max(mem[oA + i] + h * rate * mem[oa + i], A_lo), A_hi)
@@ -166,7 +175,9 @@ def integrate(mem, n, n_ag, oA, oa, oM, oP, ogain, og, om, oacc, onet, alpha, be
                 mem[oA + i] = x
                 mem[oa + i] = squash(x)
                 moved = True
-        if not moved:
+        if moved:
+            mem[ofresh] = 0.0
+        else:
             break  # a fixed point (every A_i held at a bound): later sub-steps change nothing
 
 

@@ -238,10 +238,10 @@ N_MEMORY = PICK.end
 
 _NAV_A, _NAV_a, _NAV_M, _NAV_P = NAV.A, NAV.a, NAV.M, NAV.P
 _NAV_GAIN, _NAV_RANK, _NAV_G, _NAV_m, _NAV_ACC = NAV.gain, NAV.rank, NAV.g, NAV.m, NAV.acc
-_NAV_NET = NAV.net
+_NAV_NET, _NAV_FRESH = NAV.net, NAV.fresh
 _PK_A, _PK_a, _PK_M, _PK_P = PICK.A, PICK.a, PICK.M, PICK.P
 _PK_GAIN, _PK_RANK, _PK_G, _PK_m, _PK_ACC = PICK.gain, PICK.rank, PICK.g, PICK.m, PICK.acc
-_PK_NET = PICK.net
+_PK_NET, _PK_FRESH = PICK.net, PICK.fresh
 _SECTOR_STEP = mo.SECTOR_STEP
 _D2R = math.pi / 180.0
 
@@ -341,7 +341,7 @@ def nav_antigen(obs, memory):
 def nav_select(memory, params, dt):
     """Integrate the navigator for one step; the acting antibody."""
     net.integrate(memory, N_NAV, N_NAV_EPITOPES, _NAV_A, _NAV_a, _NAV_M, _NAV_P, _NAV_GAIN,
-                  _NAV_G, _NAV_m, _NAV_ACC, _NAV_NET, params[_ALPHA], params[_BETA],
+                  _NAV_G, _NAV_m, _NAV_ACC, _NAV_NET, _NAV_FRESH, params[_ALPHA], params[_BETA],
                   params[_DECAY], dt, int(params[_NSUB]), params[_A_LO], params[_A_HI])
     return net.winner(memory, N_NAV, _NAV_a, _NAV_RANK, AB_STRAIGHT, params[_A_LO])
 
@@ -400,8 +400,8 @@ def pick_antigen(obs, memory):
 @njit(cache=True, _nrt=False)
 def pick_select(memory, params, dt):
     net.integrate(memory, N_PICK, N_PICK_EPITOPES, _PK_A, _PK_a, _PK_M, _PK_P, _PK_GAIN, _PK_G,
-                  _PK_m, _PK_ACC, _PK_NET, params[_P_ALPHA], params[_P_BETA], params[_P_DECAY], dt,
-                  int(params[_NSUB]), params[_P_LO], params[_A_HI])
+                  _PK_m, _PK_ACC, _PK_NET, _PK_FRESH, params[_P_ALPHA], params[_P_BETA],
+                  params[_P_DECAY], dt, int(params[_NSUB]), params[_P_LO], params[_A_HI])
     w = net.winner(memory, N_PICK, _PK_a, _PK_RANK, AB_IGNORE, params[_P_LO])
     memory[MEM_PICK_WINNER] = w
     return w

@@ -41,7 +41,7 @@ def test_integrate_matches_the_written_out_equation():
     np.testing.assert_allclose(net.net_matrix(row, lay.M, n), M.T - M, rtol=0, atol=1e-15)
     np.testing.assert_array_equal(net.dense(row, lay.P, (n, n_ag)), P)
     net.integrate(row, n, n_ag, lay.A, lay.a, lay.M, lay.P, lay.gain, lay.g, lay.m, lay.acc,
-                  lay.net, 2.0, 3.0, 1.0, 0.1, 3, -1.0, 3.0)
+                  lay.net, lay.fresh, 2.0, 3.0, 1.0, 0.1, 3, -1.0, 3.0)
     want = _euler_reference(A0, M, P, g, np.array([1.0, 0.5, -1.0, 1.0]), 2.0, 3.0, 1.0, 0.1, 3,
                             -1.0, 3.0)
     np.testing.assert_allclose(row[lay.A:lay.A + n], want, rtol=1e-12)
