@@ -105,7 +105,7 @@ class World:
             sector_geom=sector_geometry(SECTOR_CENTRES, wp.sector_half),
             sector_edges=edges, sector_lookup=lookup, ws=np.zeros((5, 6)),
             cand=np.zeros(n, np.int64), near=np.zeros(max(p, 1), np.int32),
-            conc_dirs=np.zeros((len(edges), 2)),
+            conc_dirs=np.zeros((len(edges), 3)),
             conc_spans=np.zeros((len(edges), 2), np.int64),
             events=np.zeros(N_EVENTS, np.int64),
             status=np.zeros(4, np.int64))

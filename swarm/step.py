@@ -93,7 +93,7 @@ class Scratch(NamedTuple):
     ws: np.ndarray           # (5, 6) sector vectors of the current robot
     cand: np.ndarray         # (n,) int64 candidate robots of a move
     near: np.ndarray         # (p,) int32 candidate pucks of a query
-    conc_dirs: np.ndarray    # (B, 2) sector edges in the world frame (concentration)
+    conc_dirs: np.ndarray    # (B, 3) sector edges in the world frame (concentration)
     conc_spans: np.ndarray   # (B, 2) int64 cell columns those edges cross in a row
     events: np.ndarray       # (N_EVENTS,) int64 cumulative counters
     status: np.ndarray       # (4,) int64

@@ -133,41 +133,6 @@ def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
 
 
 @njit(cache=True, _nrt=False)
-def _half_plane_columns(ux, uy, sigma, ax, ay, y0, y1, h, nx):
-    """Columns of one row band fully inside / possibly inside {sigma * cross(u, p - a) > 0}.
-
-    Returns (full0, full1, cand0, cand1): inclusive column ranges (empty when
-    first > last). "Full" means inside by ``MARGIN`` in cross units, far beyond
-    rounding, so a full cell's pucks need no test of their own.
-    """
-    g0 = sigma * ux * (y0 - ay)
-    g1 = sigma * ux * (y1 - ay)
-    g_min = min(g0, g1)
-    g_max = max(g0, g1)
-    a = -sigma * uy   # sigma * cross = g(y) + a * (x - ax)
-    last = nx - 1
-    if a == 0.0:
-        full0, full1 = (0, last) if g_min > MARGIN else (1, 0)
-        cand0, cand1 = (0, last) if g_max >= -MARGIN else (1, 0)
-        return full0, full1, cand0, cand1
-    # thresholds carry the margin in cross units, so exact floors are safe; they are
-    # clamped to keep near-horizontal lines (tiny a) within integer range
-    t_full = min(max(ax + (MARGIN - g_min) / a, -1e12), 1e12) / h
-    t_cand = min(max(ax + (-MARGIN - g_max) / a, -1e12), 1e12) / h
-    if a > 0.0:
-        # inside where x > t: full if the cell's left edge c h > t_full,
-        # possibly inside if its right edge (c + 1) h > t_cand
-        full0 = int(math.floor(t_full)) + 1
-        cand0 = int(math.floor(t_cand))
-        return max(full0, 0), last, max(cand0, 0), last
-    # inside where x < t: full if the right edge (c + 1) h < t_full,
-    # possibly inside if the left edge c h < t_cand
-    full1 = int(math.ceil(t_full)) - 2
-    cand1 = int(math.floor(t_cand))
-    return 0, min(full1, last), 0, min(cand1, last)
-
-
-@njit(cache=True, _nrt=False)
 def _resolve_into(cy, cx0, cx1, x, y, c, s, edges, lookup, tiled, puck_xy, g_counts, g_items,
                   nx, out, row):
     """Add the pucks of cells cx0..cx1 of row cy to their sectors, one by one."""
@@ -183,20 +148,6 @@ def _resolve_into(cy, cx0, cx1, x, y, c, s, edges, lookup, tiled, puck_xy, g_cou
 
 
 @njit(cache=True, _nrt=False)
-def _crossed_columns(ux, uy, x, y, y0, y1, h, nx):
-    """Columns of the row band [y0, y1] that the line through (x, y) along (ux, uy)
-    may cross: within ``MARGIN`` of it (inclusive range, empty when first > last)."""
-    full0, full1, cand0, cand1 = _half_plane_columns(ux, uy, 1.0, x, y, y0, y1, h, nx)
-    if cand0 > cand1:
-        return 1, 0
-    if full0 > full1:
-        return cand0, cand1
-    if full1 == cand1:          # the inside is to the right: crossed cells precede it
-        return cand0, full0 - 1
-    return full1 + 1, cand1     # the inside is to the left: crossed cells follow it
-
-
-@njit(cache=True, _nrt=False)
 def concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_items, g_shape,
                               g_cell, row_prefix, dirs, spans, out, row):
     """Exact counts per sector from the puck grid (see the module docstring).
@@ -208,7 +159,7 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_it
     counted from the row's prefix counts. The robot's own row is resolved puck
     by puck. Each crossed cell is visited once, for all sectors together.
 
-    dirs (B, 2) float64 and spans (B, 2) int64 are scratch buffers (B sector
+    dirs (B, 3) float64 and spans (B, 2) int64 are scratch buffers (B sector
     edges). The grid must hold every floor puck (no overflow).
     """
     nx = g_shape[0]
@@ -219,9 +170,15 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_it
     # boundary rays in the world frame: the sector edges. The sectors lie within
     # +-90 deg (``sector_boundaries``), so the line bounding the front half-plane is
     # either an edge (sectors that tile it) or divides two regions in no sector.
+    # Per edge: its y direction, its slope dx/dy, and the horizontal distance that
+    # is MARGIN away from it perpendicularly (|cross| = |uy| * horizontal offset).
     for e in range(n_edges):
-        dirs[e, 0] = c * edges[e, 0] - s * edges[e, 1]
-        dirs[e, 1] = s * edges[e, 0] + c * edges[e, 1]
+        ux = c * edges[e, 0] - s * edges[e, 1]
+        uy = s * edges[e, 0] + c * edges[e, 1]
+        dirs[e, 0] = uy
+        if uy != 0.0:
+            dirs[e, 1] = ux / uy
+            dirs[e, 2] = MARGIN / abs(uy)
     for k in range(N_SECTORS):
         out[row, OBS_CONC + k] = 0.0
     last = nx - 1
@@ -235,19 +192,26 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_it
         upper = y0 > y
         n_spans = 0
         for e in range(n_edges):
-            uy = dirs[e, 1]
+            uy = dirs[e, 0]
             if (upper and uy > 0.0) or (not upper and uy < 0.0):
-                a, b = _crossed_columns(dirs[e, 0], uy, x, y, y0, y1, h, nx)
-                if a <= b:
-                    # insertion by first column keeps the spans sorted
-                    j = n_spans
-                    while j > 0 and spans[j - 1, 0] > a:
-                        spans[j, 0] = spans[j - 1, 0]
-                        spans[j, 1] = spans[j - 1, 1]
-                        j -= 1
-                    spans[j, 0] = a
-                    spans[j, 1] = b
-                    n_spans += 1
+                # the columns the edge passes through in this band, widened by the margin
+                xa = x + (y0 - y) * dirs[e, 1]
+                xb = xa + h * dirs[e, 1]
+                lo = min(xa, xb) - dirs[e, 2]
+                hi = max(xa, xb) + dirs[e, 2]
+                if hi < 0.0 or lo >= nx * h:
+                    continue
+                a = max(int(math.floor(lo / h)), 0)
+                b = min(int(math.floor(hi / h)), last)
+                # insertion by first column keeps the spans sorted
+                j = n_spans
+                while j > 0 and spans[j - 1, 0] > a:
+                    spans[j, 0] = spans[j - 1, 0]
+                    spans[j, 1] = spans[j - 1, 1]
+                    j -= 1
+                spans[j, 0] = a
+                spans[j, 1] = b
+                n_spans += 1
         pos = 0          # first column not yet counted
         ym = 0.5 * (y0 + y1)
         for j in range(n_spans + 1):

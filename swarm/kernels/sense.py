@@ -219,7 +219,7 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
               near, conc_dirs, conc_spans):
     """Fill one observation row per robot (the 'sense' stage).
 
-    ws (5, 6), near (n_pucks,), conc_dirs (B, 2) and conc_spans (B, 2) are
+    ws (5, 6), near (n_pucks,), conc_dirs (B, 3) and conc_spans (B, 2) are
     scratch buffers (B sector edges).
     """
     rxy = robots.xy

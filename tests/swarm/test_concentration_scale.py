@@ -43,9 +43,12 @@ def test_edge_aligned_headings_and_pucks_on_edge_lines(theta):
     for edge in (-90.0, -54.0, -18.0, 18.0, 54.0, 90.0):
         a = theta + math.radians(edge)
         for dist in (0.1, 0.25, 0.5, 0.75):
-            px, py = x + dist * math.cos(a), y + dist * math.sin(a)
-            if 0.02 < px < 1.98 and 0.02 < py < 1.98:
-                pts.append([px, py])
+            # on the line, and a hair to either side of it (where rounding decides)
+            for off in (0.0, 1e-15, -1e-15, 1e-12, -1e-12):
+                px = x + dist * math.cos(a) - off * math.sin(a)
+                py = y + dist * math.sin(a) + off * math.cos(a)
+                if 0.02 < px < 1.98 and 0.02 < py < 1.98:
+                    pts.append([px, py])
     pts += [[0.5, 0.5], [1.5, 1.5], [1.0, 1.5], [1.5, 1.0], [0.25, 1.0]]
     data = {"arena": {"width": 2.0, "height": 2.0},
             "robots": {"count": 1, "start_poses": [[x, y, theta]]},
