@@ -70,6 +70,9 @@ OBS_SIZE = 29
 
 N_SECTORS = 5
 
+#: Sector centres relative to the heading, S1 .. S5 (rad).
+SECTOR_CENTRES = tuple(math.radians(a) for a in (72.0, 36.0, 0.0, -36.0, -72.0))
+
 # ---- optional senses ----------------------------------------------------------
 #: The whole-arena puck-concentration detectors (``OBS_CONC``): the one sense whose
 #: cost grows with the number of pucks (docs/engine.md, "Senses").
@@ -82,6 +85,8 @@ OPTIONAL_SENSES = frozenset({SENSE_CONCENTRATION})
 def check_senses(name: str, senses: Any) -> frozenset:
     """``senses`` as a frozenset, or ValueError naming the controller and the valid names."""
     try:
+        if isinstance(senses, str):
+            raise TypeError(senses)   # a bare name would read as a set of letters
         given = frozenset(senses)
     except TypeError:
         raise ValueError(f"controller {name!r}: senses = {senses!r}: must be a set of "
@@ -91,8 +96,7 @@ def check_senses(name: str, senses: Any) -> frozenset:
         raise ValueError(f"controller {name!r}: unknown sense(s) {', '.join(unknown)}; "
                          f"valid: {', '.join(sorted(OPTIONAL_SENSES))}")
     return given
-#: Sector centres relative to the heading, S1 .. S5 (rad).
-SECTOR_CENTRES = tuple(math.radians(a) for a in (72.0, 36.0, 0.0, -36.0, -72.0))
+
 
 # ---- command layout ---------------------------------------------------------
 CMD_MODE = 0

@@ -67,9 +67,10 @@ def test_an_unknown_sense_is_refused_with_the_valid_names():
     with pytest.raises(ValueError, match=r"'mine'.*unknown sense\(s\) smell; valid: concentration"):
         Controller(name="mine", description="", Params=rw.Params, init_memory=rw.init_memory,
                    decide=rw.decide, senses={"smell"})
-    with pytest.raises(ValueError, match="must be a set of names"):
-        Controller(name="mine", description="", Params=rw.Params, init_memory=rw.init_memory,
-                   decide=rw.decide, senses=3)
+    for bad in (3, "concentration"):
+        with pytest.raises(ValueError, match="must be a set of names"):
+            Controller(name="mine", description="", Params=rw.Params,
+                       init_memory=rw.init_memory, decide=rw.decide, senses=bad)
 
 
 class _NoParams(NamedTuple):
