@@ -6,7 +6,8 @@
 Measured, all in one process unless said otherwise (issue 7):
 
 - ``scale``: for each controller (random_walk and the heaviest registered
-  one), robots n in (2, 10, 100, 1000, 10000) at the canonical robot density
+  one, the latter also with concentration detectors of ``RANGED_M`` m range),
+  robots n in (2, 10, 100, 1000, 10000) at the canonical robot density
   (arena side 1.5 m * sqrt(n / 2), ``swarm.constant_density_scenario``, grid
   of about 49 * n / 2 pucks), the 10,000-robot point with 100,000 pucks (a
   250 x 400 grid), plus the named point (10 robots, 490 pucks: 14 x 35 grid).
@@ -65,6 +66,7 @@ NAMED_SMALL = (10, 490, 14, 35)  # robots, pucks, rows, cols: the issue's refere
 NAMED_LARGE = (10000, 100_000)
 HEAVY = "immune_amygdala_advisor"
 HEAVY_FALLBACK = ("immune_amygdala", "immune")  # measured instead, with a note, if absent
+RANGED_M = 1.5                   # m, the optional concentration range of the ranged series
 
 WARMUP_STEPS = 10                # untimed steps before each timed repeat of a scale point
 REBUILD_EVERY_S = 60.0           # s, swarm.run's default record interval (grid rebuild cadence)
@@ -429,22 +431,31 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         names = ["random_walk"] + ([heavy] if heavy else [])
         report["heavy_note"] = note
     report["controllers"] = names
+    # series: (label, controller, scenario overrides). The heaviest controller is measured
+    # twice: with SPEC's whole-arena detectors and with the optional finite range.
+    series = [(name, name, []) for name in names]
+    if not args.controllers and len(names) > 1:
+        series.append((f"{names[-1]} (range {RANGED_M:g} m)", names[-1],
+                       [f"sensors.concentration_range={RANGED_M!r}"]))
+    report["series"] = {label: {"controller": name, "overrides": over}
+                        for label, name, over in series}
 
     for name in names:
         warm_up(name)
 
     points = scale_points(sizes, quick)
     report["scale"] = {}
-    for name in names:
+    for label, name, over in series:
         rows = []
         for pt in points:
-            row = measure_point(pt["scenario"], name, budget, max_s, min_steps, repeats)
+            scen = swarm.apply_overrides(pt["scenario"], over) if over else pt["scenario"]
+            row = measure_point(scen, name, budget, max_s, min_steps, repeats)
             row["label"] = pt["label"]
             rows.append(row)
-            print(f"{name:24s} {pt['label']:12s} n={row['robots']:6d} p={row['pucks']:7d} "
+            print(f"{label:36s} {pt['label']:12s} n={row['robots']:6d} p={row['pucks']:7d} "
                   f"steps={row['steps']:7d} {row['robot_steps_per_s_cpu']:12.0f} robot-steps/s "
                   f"({row['ns_per_robot_step_cpu']:.0f} ns)", flush=True)
-        report["scale"][name] = rows
+        report["scale"][label] = rows
 
     # the issue's cost ratio: (10,000 robots, 100,000 pucks) over (10 robots, 490 pucks)
     report["cost_ratio"] = {}

@@ -185,6 +185,9 @@ class NumpyWorld:
         self.scenario = scenario
         self.seed = int(seed)
         self.wp = wp = world_params(scenario, senses)
+        if wp.sense_concentration != 0.0 and scenario.sensors.concentration_range is not None:
+            raise NotImplementedError("numpy_baseline models whole-arena concentration "
+                                      "detectors only; sensors.concentration_range is set")
         robots, pucks, _ = initial_state(scenario, wp, self.seed)
         self.xy = np.array(robots.xy, np.float64)
         self.theta = np.array(robots.theta, np.float64)

@@ -49,6 +49,7 @@ class WorldParams(NamedTuple):
     record_steps: float     # steps between records
     conc_grid_min_pucks: float  # pucks from which the grid concentration method is used
     sense_concentration: float  # 1 if the controller reads the concentration detectors
+    conc_range: float       # m counted by the concentration detectors; inf: whole arena [seed]
 
 
 def gripper_offset(robot_radius: float, r_puck: float) -> float:
@@ -101,4 +102,6 @@ def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParam
         record_steps=float(steps_per(s.time.record_every_s, s.time.dt)),
         conc_grid_min_pucks=float(s.engine.conc_grid_min_pucks),
         sense_concentration=1.0 if SENSE_CONCENTRATION in senses else 0.0,
+        conc_range=math.inf if s.sensors.concentration_range is None
+        else float(s.sensors.concentration_range),
     )

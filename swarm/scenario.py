@@ -75,6 +75,10 @@ class Pucks(_Section):
 class Sensors(_Section):
     ir_range: float = Field(0.072, gt=0, description="m beyond the body, = robot diameter [seed]")
     sector_width_deg: float = Field(36.0, gt=0, le=36.0, description="deg per sector [default]")
+    concentration_range: float | None = Field(
+        None, gt=0, description="m from the robot centre that the concentration detectors "
+        "count; none = the whole arena [seed]; a finite range keeps their cost per robot "
+        "constant in large arenas [option]")
 
 
 class Gripper(_Section):

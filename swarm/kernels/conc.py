@@ -1,6 +1,7 @@
 """Whole-arena puck-concentration detectors: exact counts per sector (SPEC §1).
 
-Two exact methods, chosen by the number of pucks:
+Whole-arena detectors (SPEC §1) use one of two exact methods, chosen by the
+number of pucks:
 
 - ``concentration_counts``: every floor puck is rotated into the robot frame
   and classified against the sector edges. Branch-free, on SIMD lanes (puck
@@ -16,6 +17,11 @@ Two exact methods, chosen by the number of pucks:
   and the robot's own row is resolved puck by puck, so any puck whose
   classification could depend on rounding is classified by the same per-puck
   test as the first method: both give identical counts.
+
+Detectors of a finite range (``sensors.concentration_range``) count only the
+pucks within that distance of the robot's centre: ``concentration_counts_near``
+classifies the candidates of the puck grid around the robot, the same per-puck
+test, at a cost that does not grow with the arena.
 
 A puck lies in sector k when its bearing is in ``(lo_k, hi_k]``:
 ``cross(lo_k, d) > 0`` and ``cross(hi_k, d) <= 0`` (sectors narrower than 180
@@ -62,15 +68,15 @@ def puck_sector(fx, fy, edges, lookup, tiled):
 
 
 @njit(cache=True, _nrt=False)
-def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
-    """Floor pucks per sector, whole arena (SPEC §1): exact counts into
-    out[row, OBS_CONC:OBS_CONC + 5].
+def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, out, row):
+    """Floor pucks per sector within sqrt(r2) m of (x, y) (r2 = inf: the whole arena,
+    SPEC §1): exact counts into out[row, OBS_CONC:OBS_CONC + 5].
 
     The hot loop is branch-free; the usual case of five sectors that tile the
     front half-plane (six edges) has its edges held in registers.
     """
     if edges.shape[0] == 6 and lookup[0] == -1 and lookup[6] == -1:
-        _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row)
+        _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, out, row)
         return
     n_edges = edges.shape[0]
     n0 = n1 = n2 = n3 = n4 = 0.0  # scalar accumulators: no allocation, no branches
@@ -82,7 +88,8 @@ def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, r
         m = 0
         for e in range(n_edges):
             m += edges[e, 0] * fy - edges[e, 1] * fx > 0.0
-        ok = (puck_holder[p] < 0) & ((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
+        ok = (puck_holder[p] < 0) & ((fx > 0.0) | ((fx == 0.0) & (fy > 0.0))) \
+            & (dx * dx + dy * dy <= r2)
         k = lookup[m] if ok else -1
         n0 += k == 0
         n1 += k == 1
@@ -97,7 +104,7 @@ def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, r
 
 
 @njit(cache=True, _nrt=False)
-def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
+def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, out, row):
     """``concentration_counts`` for five sectors tiling the front: the outer edges
     are +-90 deg, so only the four inner edges are tested per puck."""
     e1x, e1y = edges[1, 0], edges[1, 1]
@@ -117,7 +124,8 @@ def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
         dy = puck_xy[p, 1] - y
         fx = c * dx + s * dy
         fy = -s * dx + c * dy
-        ok = np.int64(puck_holder[p] < 0) & np.int64((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
+        ok = np.int64(puck_holder[p] < 0) & np.int64((fx > 0.0) | ((fx == 0.0) & (fy > 0.0))) \
+            & np.int64(dx * dx + dy * dy <= r2)
         g0 += ok
         g1 += ok & np.int64(e1x * fy - e1y * fx > 0.0)
         g2 += ok & np.int64(e2x * fy - e2y * fx > 0.0)
@@ -130,6 +138,25 @@ def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, out, row):
     out[row, OBS_CONC + lookup[3]] += g2 - g3
     out[row, OBS_CONC + lookup[4]] += g3 - g4
     out[row, OBS_CONC + lookup[5]] += g4
+
+
+@njit(cache=True, _nrt=False)
+def concentration_counts_near(x, y, c, s, edges, lookup, reach, puck_xy, near, n_near, out,
+                              row):
+    """Floor pucks per sector within ``reach`` m of (x, y) (centre distance), from the
+    candidates ``near[:n_near]`` (``grid.pucks_around``), into out[row, OBS_CONC:+5]."""
+    tiled = is_tiled(edges, lookup)
+    r2 = reach * reach
+    for k in range(N_SECTORS):
+        out[row, OBS_CONC + k] = 0.0
+    for a in range(n_near):
+        q = near[a]
+        dx = puck_xy[q, 0] - x
+        dy = puck_xy[q, 1] - y
+        if dx * dx + dy * dy <= r2:
+            k = puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled)
+            if k >= 0:
+                out[row, OBS_CONC + k] += 1.0
 
 
 @njit(cache=True, _nrt=False)

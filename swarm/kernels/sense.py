@@ -42,7 +42,11 @@ from swarm.kernels.collide import (
     sector_hits_rect,
     sector_hits_walls,
 )
-from swarm.kernels.conc import concentration_counts, concentration_counts_grid
+from swarm.kernels.conc import (
+    concentration_counts,
+    concentration_counts_grid,
+    concentration_counts_near,
+)
 from swarm.kernels.grid import cell_range, pucks_around
 from swarm.kernels.kinematics import wrap_angle
 
@@ -255,12 +259,19 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
             for k in range(N_SECTORS):
                 obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
         else:
-            if g_shape[2] == 0 and puck_xy.shape[0] >= wp.conc_grid_min_pucks:
+            many = puck_xy.shape[0] >= wp.conc_grid_min_pucks and g_shape[2] == 0
+            if wp.conc_range < math.inf and many:
+                n_near = pucks_around(x, y, wp.conc_range, holder, g_counts, g_items, g_shape,
+                                      g_cell, near)
+                concentration_counts_near(x, y, c, s, edges, lookup, wp.conc_range, puck_xy,
+                                          near, n_near, obs, i)
+            elif many:
                 concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_items,
                                           g_shape, g_cell, pgrid.row_prefix, conc_dirs,
                                           conc_spans, obs, i)
             else:
-                concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder, obs, i)
+                concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder,
+                                     wp.conc_range * wp.conc_range, obs, i)
             total = 0.0
             for k in range(N_SECTORS):
                 total += obs[i, OBS_CONC + k]

@@ -1,9 +1,11 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+import swarm
 from controllers.api import (
     OBS_CLUSTER_AHEAD,
     OBS_CONC,
@@ -126,3 +128,46 @@ def test_goal_bearing_and_distance():
     obs = w.sense()[0]
     assert math.isclose(obs[OBS_GOAL_BEARING], -math.pi / 2)
     assert math.isclose(obs[OBS_GOAL_DISTANCE], 0.5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.02, 1.48), st.floats(0.02, 1.48)), min_size=1,
+                max_size=60),
+       st.floats(0.1, 1.4), st.floats(0.1, 1.4), st.floats(-math.pi, math.pi),
+       st.floats(0.05, 2.5), st.sampled_from(["brute", "grid", "overflow"]))
+def test_concentration_of_finite_range_counts_only_pucks_within_it(pucks, x, y, th, reach,
+                                                                   method):
+    for px, py in pucks:
+        b = math.degrees(math.atan2(py - y, px - x) - th)
+        b = (b + 180.0) % 360.0 - 180.0
+        assume(min(abs(b - e) for e in (-90, -54, -18, 18, 54, 90)) > 1e-7)
+        assume(abs(math.hypot(px - x, py - y) - reach) > 1e-9)
+    # brute force over all pucks, or the grid's candidates around the robot (the method
+    # used from engine.conc_grid_min_pucks pucks), or an overflowed grid (brute force again)
+    min_pucks = 10**9 if method == "brute" else 0
+    w = world([(x, y, th)], pucks, sensors={"concentration_range": reach},
+              engine={"puck_cell_capacity": 1, "conc_grid_min_pucks": min_pucks})
+    if method == "overflow":
+        w.pgrid.shape[2] = 1   # as after an insert into a full cell, before the rebuild
+    inside = np.array([math.hypot(px - x, py - y) <= reach for px, py in w.pucks.xy])
+    holder = np.where(inside, w.pucks.holder, 0)   # "held" = not counted: outside the range
+    counts = sector_counts_atan2(x, y, th, w.pucks.xy, holder)
+    obs = w.sense()[0]
+    total = counts.sum()
+    expected = counts / total if total else counts
+    assert np.allclose(obs[OBS_CONC:OBS_CONC + 5], expected, rtol=0, atol=1e-15)
+
+
+def test_a_range_beyond_the_arena_counts_what_the_whole_arena_detectors_count():
+    pucks = [(0.1 + 0.13 * i, 0.2 + 0.11 * (i % 7)) for i in range(10)]
+    for th in (0.0, 1.0, -2.5):
+        whole = world([(0.7, 0.6, th)], pucks).sense()[0]
+        ranged = world([(0.7, 0.6, th)], pucks, sensors={"concentration_range": 3.0}).sense()[0]
+        assert np.array_equal(whole, ranged)
+        assert whole[OBS_CONC:OBS_CONC + 5].sum() > 0
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0])
+def test_a_non_positive_concentration_range_is_refused(bad):
+    with pytest.raises(ValueError, match="concentration_range"):
+        swarm.apply_overrides(swarm.canonical_scenario(), [f"sensors.concentration_range={bad}"])
