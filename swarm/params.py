@@ -50,6 +50,7 @@ class WorldParams(NamedTuple):
     conc_grid_min_pucks: float  # pucks from which the grid concentration method is used
     sense_concentration: float  # 1 if the controller reads the concentration detectors
     conc_range: float       # m counted by the concentration detectors; inf: whole arena [seed]
+    conc_local: float       # 1 if that range's square covers at most a quarter of the arena
 
 
 def gripper_offset(robot_radius: float, r_puck: float) -> float:
@@ -71,6 +72,7 @@ def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParam
     """Flatten a validated scenario into kernel parameters; ``senses`` are the optional
     senses the controller reads (``controllers.api.OPTIONAL_SENSES``)."""
     R, r = s.robots.radius, s.pucks.radius
+    rc = s.sensors.concentration_range
     beckers = s.gripper.mode == "beckers"
     g = s.goal
     return WorldParams(
@@ -102,6 +104,7 @@ def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParam
         record_steps=float(steps_per(s.time.record_every_s, s.time.dt)),
         conc_grid_min_pucks=float(s.engine.conc_grid_min_pucks),
         sense_concentration=1.0 if SENSE_CONCENTRATION in senses else 0.0,
-        conc_range=math.inf if s.sensors.concentration_range is None
-        else float(s.sensors.concentration_range),
+        conc_range=math.inf if rc is None else float(rc),
+        conc_local=1.0 if rc is not None and (2.0 * rc) ** 2 <= 0.25 * s.arena.width
+        * s.arena.height else 0.0,
     )

@@ -259,8 +259,10 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
             for k in range(N_SECTORS):
                 obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
         else:
+            # a finite range: the grid's candidates around the robot when the range is
+            # small against the arena (or there are many pucks), else all pucks
             many = puck_xy.shape[0] >= wp.conc_grid_min_pucks and g_shape[2] == 0
-            if wp.conc_range < math.inf and many:
+            if wp.conc_range < math.inf and g_shape[2] == 0 and (many or wp.conc_local != 0.0):
                 n_near = pucks_around(x, y, wp.conc_range, holder, g_counts, g_items, g_shape,
                                       g_cell, near)
                 concentration_counts_near(x, y, c, s, edges, lookup, wp.conc_range, puck_xy,

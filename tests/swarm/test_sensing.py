@@ -142,8 +142,9 @@ def test_concentration_of_finite_range_counts_only_pucks_within_it(pucks, x, y, 
         b = (b + 180.0) % 360.0 - 180.0
         assume(min(abs(b - e) for e in (-90, -54, -18, 18, 54, 90)) > 1e-7)
         assume(abs(math.hypot(px - x, py - y) - reach) > 1e-9)
-    # brute force over all pucks, or the grid's candidates around the robot (the method
-    # used from engine.conc_grid_min_pucks pucks), or an overflowed grid (brute force again)
+    # the grid's candidates around the robot (forced by conc_grid_min_pucks = 0; used by
+    # itself when the range is small against the arena), brute force over all pucks (for a
+    # range beyond a quarter of the arena), or an overflowed grid (brute force again)
     min_pucks = 10**9 if method == "brute" else 0
     w = world([(x, y, th)], pucks, sensors={"concentration_range": reach},
               engine={"puck_cell_capacity": 1, "conc_grid_min_pucks": min_pucks})
