@@ -93,9 +93,16 @@ pucks in five sectors. Below 7,000 pucks they are counted by brute force (branch
 in the cells a sector edge crosses, prefix counts for the runs of cells between them):
 O(sqrt(pucks)) per robot for the five sectors together, as issue 7 asks ("sub-linear"), but
 still tens of microseconds per robot at 100,000 pucks. That term is what puts the controllers
-that read the detectors (the heaviest one above) far beyond 3x: exact wedge counting at near-constant cost per robot would need a
-different data structure (linear-space half-plane range counting is O(sqrt n) per query at
-best), and an approximation is not allowed (SPEC §1: exact counts).
+that read the detectors (the heaviest one above) far beyond 3x: exact wedge counting at
+near-constant cost per robot would need a different data structure (linear-space half-plane
+range counting is O(sqrt n) per query at best), and an approximation is not allowed (SPEC §1:
+exact counts).
+
+The last series is the heaviest controller with the optional finite detector range
+(`sensors.concentration_range` = 1.5 m, the canonical arena's side; exact counts of the pucks
+within it, from the puck grid around the robot): its cost per robot follows the number of
+pucks in range, not the arena, so it stays within 3x. That is a different sensor from the
+chapter's whole-arena detector, offered for large arenas; the studies use the whole arena.
 
 No parallel (prange) step is offered: every stage visits robots in index order, which is what
 makes runs identical across drivers and machines.
