@@ -40,6 +40,8 @@ from controllers.api import (
     CMD_HEADING,
     CMD_MODE,
     CMD_OMEGA,
+    CMD_SENSE,
+    CMD_SIZE,
     CMD_SPEED,
     CMD_V,
     GRIP_DROP,
@@ -71,6 +73,8 @@ from controllers.api import (
     OBS_Y,
     OPTIONAL_SENSES,
     SECTOR_CENTRES,
+    SENSE_BITS,
+    SENSE_CONCENTRATION,
     params_to_array,
 )
 from swarm.kernels.sense import sector_boundaries, sector_geometry
@@ -185,7 +189,8 @@ class NumpyWorld:
         self.scenario = scenario
         self.seed = int(seed)
         self.wp = wp = world_params(scenario, senses)
-        if wp.sense_concentration != 0.0 and scenario.sensors.concentration_range is not None:
+        self.conc = bool(int(wp.sense_mask) & SENSE_BITS[SENSE_CONCENTRATION])
+        if self.conc and scenario.sensors.concentration_range is not None:
             raise NotImplementedError("numpy_baseline models whole-arena concentration "
                                       "detectors only; sensors.concentration_range is set")
         robots, pucks, _ = initial_state(scenario, wp, self.seed)
@@ -337,7 +342,7 @@ class NumpyWorld:
         obs = np.zeros((n, OBS_SIZE))
         ws = self._world_sectors()
         obs[:, OBS_IR:OBS_IR + N_SECTORS] = self._ir_bits(ws)
-        if wp.sense_concentration != 0.0:   # as the engine: only for controllers reading it
+        if self.conc:   # as the engine: only for controllers that read it
             self._concentration(obs)
         self._ahead(obs)
         obs[:, OBS_HOLDING] = self.holding
@@ -640,14 +645,15 @@ def run_steps(world: NumpyWorld, controller: Any, n_steps: int, step0: int = 0,
     n = world.n_robots
     if memory is None:
         memory = np.ascontiguousarray(controller.init_memory(params, n), dtype=np.float64)
-    cmd = np.zeros((n, 4))
+    cmd = np.zeros((n, CMD_SIZE))
     decide = controller.decide
     seed = world.seed
     wp = world.wp
     for step in range(step0, step0 + n_steps):
         obs = world.sense(step)
         for i in range(n):
-            decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])
+            cmd[i, CMD_SENSE] = wp.sense_mask   # as the engine; the baseline computes every
+            decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])   # declared sense
         bad = check_commands(cmd, wp.v_max, wp.omega_max)
         if bad.size:
             raise RuntimeError(f"controller {controller.name!r}, robot {int(bad[0])}, step "

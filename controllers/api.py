@@ -26,6 +26,11 @@ Kanayama law) or ``MODE_VELOCITY`` (apply ``out[CMD_V]``, ``out[CMD_OMEGA]``
 directly; both are clipped to the robot's limits). ``out[CMD_GRIP]`` is
 ``GRIP_KEEP`` (do nothing), ``GRIP_PICK`` (scoop a puck if one fits the
 gripper now) or ``GRIP_DROP`` (put the held puck down at the gripper point).
+``out[CMD_SENSE]`` is the bit mask of the optional senses the robot needs at
+the next step (``SENSE_BITS``); the engine fills it with every sense the
+controller declares before each call, so a controller that never writes it
+gets them every step, and one that knows it will not read a sense at the next
+step may clear its bit to spare its cost (its slots then read 0).
 """
 
 from __future__ import annotations
@@ -80,6 +85,14 @@ SENSE_CONCENTRATION = "concentration"
 #: Senses the engine computes only for controllers that declare them in ``senses``;
 #: the slots of an undeclared sense read 0. Every other slot is always filled.
 OPTIONAL_SENSES = frozenset({SENSE_CONCENTRATION})
+#: Each optional sense's bit in ``out[CMD_SENSE]``.
+SENSE_BITS = {SENSE_CONCENTRATION: 1}
+SENSE_BIT_CONCENTRATION = 1.0
+
+
+def sense_mask(senses: frozenset) -> float:
+    """The ``out[CMD_SENSE]`` value that requests every sense in ``senses``."""
+    return float(sum(SENSE_BITS[name] for name in senses))
 
 
 def check_senses(name: str, senses: Any) -> frozenset:
@@ -105,7 +118,8 @@ CMD_SPEED = 2            # MODE_HEADING: reference speed v_r (m/s)
 CMD_V = 1                # MODE_VELOCITY: linear velocity (m/s)
 CMD_OMEGA = 2            # MODE_VELOCITY: angular velocity (rad/s)
 CMD_GRIP = 3
-CMD_SIZE = 4
+CMD_SENSE = 4            # bit mask of the optional senses needed at the next step
+CMD_SIZE = 5
 
 MODE_HEADING = 0.0
 MODE_VELOCITY = 1.0
@@ -202,9 +216,10 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
     Feeds ``decide`` synthetic observations and checks that ``out`` is fully
     written with finite values, a valid mode and grip command, that memory keeps
     its shape and stays finite, and that two passes with the same seed agree
-    bit for bit, and that its commands do not change when the optional senses
-    it leaves out of ``senses`` read 0. Raises ``AssertionError`` with what is
-    wrong.
+    bit for bit, and that its commands do not change when an optional sense
+    reads 0 wherever the engine would not compute it (left out of ``senses``, or
+    not requested by the robot's previous ``out[CMD_SENSE]``). Raises
+    ``AssertionError`` with what is wrong.
     """
     from swarm.kernels import rng
 
@@ -212,8 +227,14 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
     p = params_to_array(params)
 
     senses = check_senses(ctrl.name, getattr(ctrl, "senses", OPTIONAL_SENSES))
+    declared = sense_mask(senses)
+    conc_bit = SENSE_BITS[SENSE_CONCENTRATION]
+    all_bits = sum(SENSE_BITS.values())
 
-    def one_pass(blind: frozenset = frozenset()) -> tuple[np.ndarray, np.ndarray]:
+    def one_pass(honour_requests: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Every step's commands and the final memory; with ``honour_requests`` the
+        concentration slots read 0 whenever the engine would not compute them (not
+        declared, or not requested by the robot's previous command)."""
         memory = np.ascontiguousarray(ctrl.init_memory(params, n_robots), dtype=np.float64)
         if memory.ndim != 2 or memory.shape[0] != n_robots:
             raise AssertionError(f"{ctrl.name}: init_memory must return (n_robots, n_memory), "
@@ -221,12 +242,14 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
         outs = np.empty((n_steps, n_robots, CMD_SIZE))
         obs = np.zeros(OBS_SIZE)
         out = np.empty(CMD_SIZE)
+        wanted = np.full(n_robots, declared)   # step 0: every declared sense
         for step in range(n_steps):
             for r in range(n_robots):
                 _synthetic_obs(obs, seed, r, step, rng)
-                if SENSE_CONCENTRATION in blind:
+                if honour_requests and not int(declared) & int(wanted[r]) & conc_bit:
                     obs[OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
                 out[:] = np.nan
+                out[CMD_SENSE] = declared   # as the engine does before every call
                 ctrl.decide(obs, memory[r], p, seed, r, step, out)
                 if not np.all(np.isfinite(out)):
                     raise AssertionError(f"{ctrl.name}: out not finite at robot {r}, step {step}: "
@@ -237,22 +260,26 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
                 if out[CMD_GRIP] not in (GRIP_KEEP, GRIP_PICK, GRIP_DROP):
                     raise AssertionError(f"{ctrl.name}: out[CMD_GRIP]={out[CMD_GRIP]} is not "
                                          "GRIP_KEEP, GRIP_PICK or GRIP_DROP")
+                if out[CMD_SENSE] not in range(all_bits + 1):
+                    raise AssertionError(f"{ctrl.name}: out[CMD_SENSE]={out[CMD_SENSE]} is not a "
+                                         f"mask of SENSE_BITS (a whole number in [0, {all_bits}])")
+                wanted[r] = out[CMD_SENSE]
                 outs[step, r] = out
             if not np.all(np.isfinite(memory)):
                 raise AssertionError(f"{ctrl.name}: memory not finite after step {step}")
         return outs, memory
 
-    a, ma = one_pass()
-    b, mb = one_pass()
+    a, ma = one_pass(False)
+    b, mb = one_pass(False)
     if not (np.array_equal(a, b) and np.array_equal(ma, mb)):
         raise AssertionError(f"{ctrl.name}: two passes with the same seed differ")
-    undeclared = OPTIONAL_SENSES - senses
-    if undeclared:
-        c, mc = one_pass(blind=undeclared)
-        if not (np.array_equal(a, c) and np.array_equal(ma, mc)):
-            raise AssertionError(f"{ctrl.name}: decide reads {', '.join(sorted(undeclared))}, "
-                                 "which its senses leave out (the engine would not compute "
-                                 "it); add it to senses")
+    c, mc = one_pass(True)
+    if not (np.array_equal(a, c) and np.array_equal(ma, mc)):
+        why = ("which its senses leave out (the engine would not compute it); add it to "
+               "senses") if SENSE_CONCENTRATION not in senses else \
+            ("at a step its previous command did not request it for (out[CMD_SENSE]); keep "
+             "its bit set when the next step may read it")
+        raise AssertionError(f"{ctrl.name}: decide reads concentration, {why}")
 
 
 def _synthetic_obs(obs: np.ndarray, seed: int, robot: int, step: int, rng: Any) -> None:
@@ -269,9 +296,10 @@ def _synthetic_obs(obs: np.ndarray, seed: int, robot: int, step: int, rng: Any) 
     obs[OBS_X], obs[OBS_Y] = 0.75 + 0.5 * (u[13] - 0.5), 0.75
     obs[OBS_THETA] = math.pi * (2 * u[14] - 1)
     obs[OBS_TIME] = step * 0.1
-    obs[OBS_HAS_GOAL] = 1.0
-    obs[OBS_GOAL_BEARING] = math.pi * (2 * u[15] - 1)
-    obs[OBS_GOAL_DISTANCE] = 0.5
+    if robot == 0:   # robot 0 navigates to a goal, the others forage
+        obs[OBS_HAS_GOAL] = 1.0
+        obs[OBS_GOAL_BEARING] = math.pi * (2 * u[15] - 1)
+        obs[OBS_GOAL_DISTANCE] = 0.5
     obs[OBS_BLOCKED] = 1.0 if u[0] < 0.05 else 0.0
     obs[OBS_DT] = 0.1
     obs[OBS_V_MAX] = 0.1

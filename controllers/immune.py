@@ -64,6 +64,7 @@ from controllers.api import (
     CMD_HEADING,
     CMD_MODE,
     CMD_OMEGA,
+    CMD_SENSE,
     CMD_SPEED,
     CMD_V,
     DECIDE_SIG,
@@ -82,6 +83,7 @@ from controllers.api import (
     OBS_IR,
     OBS_PUCK_AHEAD,
     OBS_THETA,
+    SENSE_BIT_CONCENTRATION,
     Controller,
     field_index,
 )
@@ -429,6 +431,13 @@ def finish(pw, obs, memory, params, seed, robot, step, out):
     mo.keep_grip(out, grip)
 
 
+@njit(cache=True, _nrt=False)
+def request_senses(memory, step, out):
+    """Ask for the concentration detectors only for a step that reads them: the goal
+    sector is chosen again once ``MEM_NEXT_STEER`` is reached (or after a drop)."""
+    out[CMD_SENSE] = SENSE_BIT_CONCENTRATION if step + 1 >= memory[MEM_NEXT_STEER] else 0.0
+
+
 @njit(DECIDE_SIG, cache=True, _nrt=False)
 def decide(obs, memory, params, seed, robot, step, out):
     dt = obs[OBS_DT]
@@ -439,6 +448,7 @@ def decide(obs, memory, params, seed, robot, step, out):
     pick_antigen(obs, memory)
     pw = pick_select(memory, params, dt)
     finish(pw, obs, memory, params, seed, robot, step, out)
+    request_senses(memory, step, out)
 
 
 CONTROLLER = Controller(

@@ -119,6 +119,7 @@ def decide(obs, memory, params, seed, robot, step, out):
     immune.pick_antigen(obs, memory)
     pw = immune.pick_select(memory, params, dt)
     immune.finish(pw, obs, memory, params, seed, robot, step, out)
+    immune.request_senses(memory, step, out)
 
 
 CONTROLLER = Controller(

@@ -110,6 +110,7 @@ def decide(obs, memory, params, seed, robot, step, out):
     pick_emotion(obs, memory, params)
     pw = immune.pick_select(memory, params, dt)
     immune.finish(pw, obs, memory, params, seed, robot, step, out)
+    immune.request_senses(memory, step, out)
 
 
 CONTROLLER = Controller(

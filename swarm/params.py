@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from controllers.api import OPTIONAL_SENSES, SENSE_CONCENTRATION
+from controllers.api import OPTIONAL_SENSES, sense_mask
 from swarm.scenario import Scenario
 
 MODE_TSANKOVA = 0.0
@@ -48,7 +48,7 @@ class WorldParams(NamedTuple):
     goal_radius: float      # m
     record_steps: float     # steps between records
     conc_grid_min_pucks: float  # pucks from which the grid concentration method is used
-    sense_concentration: float  # 1 if the controller reads the concentration detectors
+    sense_mask: float       # bit mask of the optional senses the controller reads (SENSE_BITS)
     conc_range: float       # m counted by the concentration detectors; inf: whole arena [seed]
     conc_local: float       # 1 if that range's square covers at most a quarter of the arena
 
@@ -103,7 +103,7 @@ def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParam
         goal_radius=0.0 if g is None else float(g.radius),
         record_steps=float(steps_per(s.time.record_every_s, s.time.dt)),
         conc_grid_min_pucks=float(s.engine.conc_grid_min_pucks),
-        sense_concentration=1.0 if SENSE_CONCENTRATION in senses else 0.0,
+        sense_mask=sense_mask(senses),
         conc_range=math.inf if rc is None else float(rc),
         conc_local=1.0 if rc is not None and (2.0 * rc) ** 2 <= 0.25 * s.arena.width
         * s.arena.height else 0.0,

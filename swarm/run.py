@@ -20,6 +20,7 @@ import numpy as np
 
 from controllers import registry
 from controllers.api import (
+    CMD_SENSE,
     CMD_SIZE,
     OBS_SIZE,
     OPTIONAL_SENSES,
@@ -109,6 +110,7 @@ class World:
             conc_spans=np.zeros((len(edges), 2), np.int64),
             events=np.zeros(N_EVENTS, np.int64),
             status=np.zeros(4, np.int64))
+        self.scratch.cmd[:, CMD_SENSE] = wp.sense_mask   # step 0: every declared sense
         self.mask_ones = np.ones(n, np.int64)
         self.parent = np.zeros(p, np.int64)
         self.labels = np.full(p, -1, np.int64)
@@ -117,12 +119,14 @@ class World:
         self.centroids = np.zeros((p, 2))
 
     def sense(self, step: int = 0) -> np.ndarray:
-        """The observation rows every robot would get now (a copy), for inspection."""
+        """The observation rows every robot would get now (a copy), for inspection: every
+        declared sense is computed, whatever the last commands requested."""
         sc = self.scratch
+        sc.cmd[:, CMD_SENSE] = self.wp.sense_mask
         build_robot_grid(self.robots, self.rgrid, self.mask_ones)
         sense_all(step, self.wp, sc.sector_geom, sc.sector_edges, sc.sector_lookup, self.robots,
                   self.pucks, self.obst, self.pgrid, self.rgrid, sc.obs, sc.ws, sc.near,
-                  sc.conc_dirs, sc.conc_spans)
+                  sc.conc_dirs, sc.conc_spans, sc.cmd)
         return sc.obs.copy()
 
     def act(self, cmd: np.ndarray) -> None:

@@ -40,6 +40,7 @@ from controllers.api import (
     CMD_HEADING,
     CMD_MODE,
     CMD_OMEGA,
+    CMD_SENSE,
     CMD_SPEED,
     CMD_V,
     DECIDE_SIG,
@@ -48,6 +49,7 @@ from controllers.api import (
     GRIP_PICK,
     MODE_HEADING,
     MODE_VELOCITY,
+    SENSE_BITS,
 )
 from swarm.kernels.collide import clip_move, static_clearance
 from swarm.kernels.grid import CsrGrid, PuckGrid, cell_range, csr_build
@@ -58,6 +60,8 @@ from swarm.params import WorldParams
 from swarm.state import Obstacles, Pucks, Robots
 
 STAGES = ("sense", "decide", "track", "move", "grip")
+
+SENSE_ALL = float(sum(SENSE_BITS.values()))   # the mask of every optional sense
 
 # status codes returned by the loop (status[0]); details in status[1:]
 STATUS_OK = 0
@@ -70,6 +74,7 @@ FAULT_GRIP = 3
 FAULT_SPEED = 4
 FAULT_OMEGA = 5
 FAULT_RAISED = 6       # Python driver only: decide raised an exception
+FAULT_SENSE = 7
 FAULT_MESSAGES = {
     FAULT_NONFINITE: "returned a non-finite command",
     FAULT_MODE: "returned a mode that is neither MODE_HEADING (0) nor MODE_VELOCITY (1)",
@@ -77,6 +82,8 @@ FAULT_MESSAGES = {
     FAULT_SPEED: "returned a speed outside the valid range",
     FAULT_OMEGA: "returned an angular velocity outside [-omega_max, omega_max]",
     FAULT_RAISED: "raised an exception",
+    FAULT_SENSE: f"returned a sense request that is not a whole number in [0, {SENSE_ALL:g}] "
+                 "(a mask of controllers.api.SENSE_BITS)",
 }
 
 _TOL = 1.0 + 1e-9
@@ -111,6 +118,9 @@ def check_command(out, v_max, omega_max):
     g = out[CMD_GRIP]
     if g != GRIP_KEEP and g != GRIP_PICK and g != GRIP_DROP:
         return FAULT_GRIP
+    r = out[CMD_SENSE]
+    if r < 0.0 or r > SENSE_ALL or r != math.floor(r):
+        return FAULT_SENSE
     if m == MODE_HEADING:
         if out[CMD_SPEED] < 0.0 or out[CMD_SPEED] > v_max * _TOL:
             return FAULT_SPEED
@@ -245,8 +255,9 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
         build_robot_grid(robots, rgrid, mask_ones)
         sense_all(step, wp, scratch.sector_geom, scratch.sector_edges, scratch.sector_lookup,
                   robots, pucks, obst, pgrid, rgrid, obs, scratch.ws, scratch.near,
-                  scratch.conc_dirs, scratch.conc_spans)
+                  scratch.conc_dirs, scratch.conc_spans, cmd)
         for i in range(n):
+            cmd[i, CMD_SENSE] = wp.sense_mask   # every declared sense, unless decide clears it
             decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])
             f = check_command(cmd[i], wp.v_max, wp.omega_max)
             if f != 0:

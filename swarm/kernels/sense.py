@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from controllers.api import (
+    CMD_SENSE,
     OBS_BLOCKED,
     OBS_CLUSTER_AHEAD,
     OBS_CONC,
@@ -35,6 +36,8 @@ from controllers.api import (
     OBS_V_MAX,
     OBS_X,
     OBS_Y,
+    SENSE_BITS,
+    SENSE_CONCENTRATION,
 )
 from swarm.kernels.collide import (
     point_rect_distance,
@@ -51,6 +54,7 @@ from swarm.kernels.grid import cell_range, pucks_around
 from swarm.kernels.kinematics import wrap_angle
 
 N_SECTORS = 5
+SENSE_CONC_BIT = SENSE_BITS[SENSE_CONCENTRATION]
 
 
 def sector_geometry(centres_rad, half_rad):
@@ -220,8 +224,12 @@ def pucks_within(px, py, dist, puck_xy, near, n_near):
 
 @njit(cache=True, _nrt=False)
 def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid, obs, ws,
-              near, conc_dirs, conc_spans):
+              near, conc_dirs, conc_spans, cmd):
     """Fill one observation row per robot (the 'sense' stage).
+
+    An optional sense is computed for robot i when the controller declares it
+    (``wp.sense_mask``) and requested it in its last command (``cmd[i, CMD_SENSE]``);
+    otherwise its slots read 0.
 
     ws (5, 6), near (n_pucks,), conc_dirs (B, 3) and conc_spans (B, 2) are
     scratch buffers (B sector edges).
@@ -255,7 +263,7 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
         s = rcs[i, 1]
         ir_bits(i, x, y, c, s, sector_geom, ws, wp.ir_reach, wp.robot_radius, wp.width,
                 wp.height, circles, rects, rxy, r_start, r_items, r_shape, r_cell, obs, i)
-        if wp.sense_concentration == 0.0:
+        if (int(wp.sense_mask) & int(cmd[i, CMD_SENSE]) & SENSE_CONC_BIT) == 0:
             for k in range(N_SECTORS):
                 obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
         else:

@@ -77,9 +77,9 @@ def to_cmd(rows: list[tuple[float, float, float, float]]) -> np.ndarray:
     cmd = np.zeros((len(rows), CMD_SIZE))
     for i, (mode, angle, frac, grip) in enumerate(rows):
         if mode == MODE_HEADING:
-            cmd[i] = mode, angle, 0.1 * frac, grip
+            cmd[i, :4] = mode, angle, 0.1 * frac, grip
         else:  # reversing and turning on the spot included
-            cmd[i] = mode, 0.1 * (2 * frac - 1), 2.0 * angle / math.pi, grip
+            cmd[i, :4] = mode, 0.1 * (2 * frac - 1), 2.0 * angle / math.pi, grip
     return cmd
 
 
@@ -121,11 +121,18 @@ def hand_world(**extra: object) -> swarm.Scenario:
     return build_scenario(data)
 
 
+def commands(rows: list[list[float]]) -> np.ndarray:
+    """Command rows (mode, heading or v, speed or omega, grip), no sense request."""
+    cmd = np.zeros((len(rows), CMD_SIZE))
+    cmd[:, :4] = rows
+    return cmd
+
+
 def test_hand_world_exercises_pickup_stacking_drop_and_clipping():
-    pick = np.array([[MODE_HEADING, 0.0, 0.0, GRIP_PICK], [MODE_HEADING, math.pi, 0.1, GRIP_KEEP],
+    pick = commands([[MODE_HEADING, 0.0, 0.0, GRIP_PICK], [MODE_HEADING, math.pi, 0.1, GRIP_KEEP],
                      [MODE_HEADING, 0.0, 0.1, GRIP_KEEP]])
     push = pick.copy()
-    push[0] = MODE_HEADING, 0.0, 0.1, GRIP_KEEP
+    push[0, :4] = MODE_HEADING, 0.0, 0.1, GRIP_KEEP
     drop = push.copy()
     drop[0, 3] = GRIP_DROP
     w = drive(hand_world(), 1, [pick, drop] + [push] * 10)
@@ -138,7 +145,7 @@ def test_hand_world_exercises_pickup_stacking_drop_and_clipping():
 
 def test_beckers_release_matches():
     scen = hand_world(gripper={"mode": "beckers", "beckers_threshold": 2})
-    go = np.array([[MODE_HEADING, 0.0, 0.02, GRIP_KEEP]] * 3)
+    go = commands([[MODE_HEADING, 0.0, 0.02, GRIP_KEEP]] * 3)
     w = drive(scen, 1, [go] * 15)
     assert w.scratch.events[3] >= 1  # a release happened
 

@@ -39,21 +39,21 @@ class Raising(PythonController):
     def decide(self, obs, memory, params, seed, robot, step, out):
         if step == 3:
             raise ZeroDivisionError("boom")
-        out[:] = (0.0, 0.0, 0.05, 0.0)
+        out[:4] = (0.0, 0.0, 0.05, 0.0)
 
 
 class TooFast(PythonController):
     name = "too_fast"
 
     def decide(self, obs, memory, params, seed, robot, step, out):
-        out[:] = (1.0, 5.0, 0.0, 0.0)   # velocity mode, 5 m/s
+        out[:4] = (1.0, 5.0, 0.0, 0.0)   # velocity mode, 5 m/s
 
 
 class BadGrip(PythonController):
     name = "bad_grip"
 
     def decide(self, obs, memory, params, seed, robot, step, out):
-        out[:] = (0.0, 0.0, 0.05, 7.0)
+        out[:4] = (0.0, 0.0, 0.05, 7.0)
 
 
 def test_a_python_controller_that_raises_stops_the_run_with_context():

@@ -97,7 +97,7 @@ def test_in_beckers_mode_pushed_pucks_count_in_the_clusters_where_they_lie():
         name = "straight"
 
         def decide(self, obs, memory, params, seed, robot, step, out):
-            out[:] = (MODE_VELOCITY, 0.1, 0.0, GRIP_KEEP)
+            out[:4] = (MODE_VELOCITY, 0.1, 0.0, GRIP_KEEP)
 
     # two pucks 7 cm apart (two clusters); the gripper reaches the first after one step
     # and pushes it into the second, which it collects too: one pile, both in the scoop

@@ -15,12 +15,14 @@ from controllers.api import (
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,
+    CMD_SENSE,
     CMD_SPEED,
     GRIP_KEEP,
     MODE_HEADING,
     N_SECTORS,
     OBS_CONC,
     OPTIONAL_SENSES,
+    SENSE_BIT_CONCENTRATION,
     Controller,
     PythonController,
     check_controller,
@@ -97,3 +99,97 @@ def test_check_controller_catches_a_controller_reading_an_undeclared_sense():
     liar.senses = frozenset()
     with pytest.raises(AssertionError, match="reads concentration, which its senses leave out"):
         check_controller(liar, n_steps=20)
+
+
+# ---- per-step requests (out[CMD_SENSE]) ---------------------------------------------------
+
+class _AlwaysSense(PythonController):
+    """A built-in controller that asks for the detectors at every step."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.name = f"{inner.name}_always"
+        self.Params = inner.Params
+
+    def init_memory(self, params, n_robots):
+        return self.inner.init_memory(params, n_robots)
+
+    def validate(self, params):
+        self.inner.validate(params)
+
+    def decide(self, obs, memory, params, seed, robot, step, out):  # noqa: ANN001
+        self.inner.decide(obs, memory, params, seed, robot, step, out)
+        out[CMD_SENSE] = SENSE_BIT_CONCENTRATION
+
+
+@pytest.mark.parametrize("name", ["concentration", "immune_amygdala_advisor"])
+def test_requesting_the_detectors_only_when_read_leaves_the_run_unchanged(name):
+    scen = swarm.apply_overrides(swarm.canonical_scenario(), ["time.limit_s=900"])
+    lean = registry.get(name)
+    a = swarm.run(scen, lean, seed=4)
+    b = swarm.run(scen, _AlwaysSense(lean), seed=4)
+    assert a.events == b.events
+    for field in ("robot_xy", "robot_theta", "puck_xy", "puck_holder"):
+        assert np.array_equal(getattr(a.records, field), getattr(b.records, field)), field
+
+
+class _EveryOther(PythonController):
+    """Asks for the detectors on odd steps only; remembers what it saw at each step."""
+
+    name = "every_other"
+    Params = _NoParams
+
+    def init_memory(self, params, n_robots):
+        return np.zeros((n_robots, 40))
+
+    def decide(self, obs, memory, params, seed, robot, step, out):  # noqa: ANN001
+        if step < 40:
+            memory[step] = obs[CONC].sum()
+        out[CMD_MODE] = MODE_HEADING
+        out[CMD_HEADING] = 0.3
+        out[CMD_SPEED] = 0.02
+        out[CMD_GRIP] = GRIP_KEEP
+        out[CMD_SENSE] = SENSE_BIT_CONCENTRATION if step % 2 == 1 else 0.0
+
+
+def test_a_cleared_request_skips_the_detectors_at_the_next_step_only():
+    scen = swarm.apply_overrides(swarm.canonical_scenario(), ["time.limit_s=4"])
+    ctrl = _EveryOther()
+    world = World(scen, 2)
+    memory = np.ascontiguousarray(ctrl.init_memory(None, 2))
+    from swarm.step import python_advance
+    args = (0, 40, world.seed, world.wp, world.robots, world.pucks, world.obst, world.pgrid,
+            world.rgrid, world.scratch, memory, np.zeros(0), world.mask_ones)
+    done, raised = python_advance(ctrl.decide, *args)
+    assert raised is None and done == 40
+    seen = memory[:, :40]
+    # step 0 gets every declared sense; after an even step (bit cleared) the next reads 0
+    assert np.allclose(seen[:, 0], 1.0)
+    assert np.all(seen[:, 1::2] == 0.0)
+    assert np.allclose(seen[:, 2::2], 1.0)   # the robots see pucks in front throughout
+
+
+@pytest.mark.parametrize("bad", [3.0, 0.5, -1.0])
+def test_an_invalid_sense_request_stops_the_run_naming_it(bad):
+    class Bad(_EveryOther):
+        name = "bad_request"
+
+        def decide(self, obs, memory, params, seed, robot, step, out):  # noqa: ANN001
+            super().decide(obs, memory, params, seed, robot, step, out)
+            out[CMD_SENSE] = bad
+
+    scen = swarm.apply_overrides(swarm.canonical_scenario(), ["time.limit_s=4"])
+    with pytest.raises(swarm.ControllerError, match="bad_request.*sense request"):
+        swarm.run(scen, Bad(), seed=1)
+
+
+def test_check_controller_catches_a_controller_reading_what_it_did_not_request():
+    class Forgetful(_Sniffer):
+        def decide(self, obs, memory, params, seed, robot, step, out):  # noqa: ANN001
+            super().decide(obs, memory, params, seed, robot, step, out)
+            out[CMD_SENSE] = 0.0    # "not needed next step", yet it reads it every step
+
+    with pytest.raises(AssertionError, match="did not request"):
+        check_controller(Forgetful(), n_steps=20)
+    for name in ("concentration", "immune", "immune_amygdala", "immune_amygdala_advisor"):
+        check_controller(registry.get(name), n_steps=150)   # their requests are honest
