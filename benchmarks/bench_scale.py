@@ -198,8 +198,10 @@ def measure_point(scenario: swarm.Scenario, name: str, budget: int, max_s: float
     world = swarm.World(scenario, 1, senses_of(ctrl))
     construct_s = time.perf_counter() - c0
     p = int(world.pucks.xy.shape[0])
-    probe_steps = 3
-    probe_cpu, _, _ = step_world(world, ctrl, params, probe_steps)
+    # a probe as long as a steering period, after the warm-up: controllers that ask for the
+    # concentration detectors only when they steer (every 3 s) cost more at some steps
+    probe_steps = 30
+    probe_cpu, _, _ = step_world(world, ctrl, params, probe_steps, WARMUP_STEPS)
     per_step = max(probe_cpu / probe_steps, 1e-9)
     steps = int(max(min_steps, min(budget // n, max_s / per_step)))
     cpu, wall, builds, rebuilt = [], [], [], []
