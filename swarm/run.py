@@ -25,6 +25,8 @@ from controllers.api import (
     OBS_SIZE,
     OPTIONAL_SENSES,
     SECTOR_CENTRES,
+    SENSE_BITS,
+    SENSE_CONCENTRATION,
     check_senses,
     params_to_array,
 )
@@ -95,7 +97,11 @@ class World:
         p = self.pucks.xy.shape[0]
         self.capacity = scenario.engine.puck_cell_capacity
         self.grid_growths = 0
-        self.pgrid = make_puck_grid(wp.width, wp.height, wp.cluster_dist, p, self.capacity)
+        # the grid concentration method scans cell-ordered positions: kept only if used
+        self.keep_sorted = bool(int(wp.sense_mask) & SENSE_BITS[SENSE_CONCENTRATION]) and \
+            wp.conc_range == math.inf and p >= wp.conc_grid_min_pucks
+        self.pgrid = make_puck_grid(wp.width, wp.height, wp.cluster_dist, p, self.capacity,
+                                    self.keep_sorted)
         self.rebuild_puck_grid()
         robot_cell = max(wp.ir_reach + wp.robot_radius, 2 * wp.robot_radius + 2 * wp.v_max * wp.dt)
         self.rgrid = make_csr_grid(wp.width, wp.height, robot_cell, n)
@@ -151,7 +157,7 @@ class World:
             self.grid_growths += 1
             wp = self.wp
             self.pgrid = make_puck_grid(wp.width, wp.height, wp.cluster_dist,
-                                        self.pucks.xy.shape[0], self.capacity)
+                                        self.pucks.xy.shape[0], self.capacity, self.keep_sorted)
 
     def label(self) -> int:
         """Label the clusters. A lifted puck (Tsankova's gripper) is in no cluster; a

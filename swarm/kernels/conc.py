@@ -160,23 +160,22 @@ def concentration_counts_near(x, y, c, s, edges, lookup, reach, puck_xy, near, n
 
 
 @njit(cache=True, _nrt=False)
-def _resolve_into(cy, cx0, cx1, x, y, c, s, edges, lookup, tiled, puck_xy, g_counts, g_items,
-                  nx, out, row):
-    """Add the pucks of cells cx0..cx1 of row cy to their sectors, one by one."""
-    for cx in range(cx0, cx1 + 1):
-        cc = cy * nx + cx
-        for i in range(g_counts[cc]):
-            q = g_items[cc, i]
-            dx = puck_xy[q, 0] - x
-            dy = puck_xy[q, 1] - y
-            k = puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled)
-            if k >= 0:
-                out[row, OBS_CONC + k] += 1.0
+def _resolve_run(cy, cx0, cx1, x, y, c, s, edges, lookup, tiled, sorted_xy, sorted_base,
+                 row_prefix, out, row):
+    """Add the pucks of cells cx0..cx1 of row cy to their sectors, one by one: they lie
+    together in the cell-ordered positions (``grid.puck_grid_sort``)."""
+    base = sorted_base[cy]
+    for q in range(base + row_prefix[cy, cx0], base + row_prefix[cy, cx1 + 1]):
+        dx = sorted_xy[q, 0] - x
+        dy = sorted_xy[q, 1] - y
+        k = puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled)
+        if k >= 0:
+            out[row, OBS_CONC + k] += 1.0
 
 
 @njit(cache=True, _nrt=False)
-def concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_items, g_shape,
-                              g_cell, row_prefix, dirs, spans, out, row):
+def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_prefix, sorted_xy,
+                              sorted_base, dirs, spans, out, row):
     """Exact counts per sector from the puck grid (see the module docstring).
 
     Row by row: in a band of cells above (below) the robot, only the boundary
@@ -187,7 +186,8 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_it
     by puck. Each crossed cell is visited once, for all sectors together.
 
     dirs (B, 3) float64 and spans (B, 2) int64 are scratch buffers (B sector
-    edges). The grid must hold every floor puck (no overflow).
+    edges). The grid must hold every floor puck (no overflow) and its cell-ordered
+    positions must be fresh (``grid.puck_grid_sort``).
     """
     nx = g_shape[0]
     ny = g_shape[1]
@@ -213,8 +213,8 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_it
         y0 = cy * h
         y1 = y0 + h
         if y0 - APEX_PAD <= y <= y1 + APEX_PAD:
-            _resolve_into(cy, 0, last, x, y, c, s, edges, lookup, tiled, puck_xy, g_counts,
-                          g_items, nx, out, row)
+            _resolve_run(cy, 0, last, x, y, c, s, edges, lookup, tiled, sorted_xy, sorted_base,
+                         row_prefix, out, row)
             continue
         upper = y0 > y
         n_spans = 0
@@ -252,6 +252,6 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_it
                 if k >= 0:
                     out[row, OBS_CONC + k] += row_prefix[cy, a] - row_prefix[cy, pos]
             if b >= pos:
-                _resolve_into(cy, max(a, pos), b, x, y, c, s, edges, lookup, tiled, puck_xy,
-                              g_counts, g_items, nx, out, row)
+                _resolve_run(cy, max(a, pos), b, x, y, c, s, edges, lookup, tiled, sorted_xy,
+                             sorted_base, row_prefix, out, row)
                 pos = b + 1

@@ -25,9 +25,14 @@ class PuckGrid(NamedTuple):
     counts: np.ndarray   # (n_cells,) int32, pucks in each cell
     items: np.ndarray    # (n_cells, capacity) int32, puck indices (first counts[c] valid)
     slot: np.ndarray     # (n_pucks,) int32, cell of each gridded puck, -1 if not gridded
-    shape: np.ndarray    # (3,) int64: nx, ny, overflow flag (0/1)
+    shape: np.ndarray    # (4,) int64: nx, ny, overflow flag (0/1), changes made so far
     cell: np.ndarray     # (1,) float64, cell side (m)
     row_prefix: np.ndarray  # (ny, nx + 1) int32, pucks in cells 0..j-1 of each row
+    # the gridded pucks' positions in cell order (row by row), for scans of whole runs of
+    # cells (the grid concentration method); empty when no controller needs them
+    sorted_xy: np.ndarray    # (n_pucks or 0, 2) float64
+    sorted_base: np.ndarray  # (ny + 1,) int64, first entry of each row in sorted_xy
+    sorted_at: np.ndarray    # (1,) int64, shape[3] when sorted_xy was made (-1: never)
 
 
 class CsrGrid(NamedTuple):
@@ -56,13 +61,16 @@ def grid_shape(width: float, height: float, cell: float, n_items: int | None = N
 
 
 def make_puck_grid(width: float, height: float, min_cell: float, n_pucks: int,
-                   capacity: int) -> PuckGrid:
+                   capacity: int, keep_sorted: bool = False) -> PuckGrid:
+    """An empty grid; ``keep_sorted`` allocates the cell-ordered copy of positions."""
     nx, ny = grid_shape(width, height, min_cell, n_pucks)
     cell = max(width / nx, height / ny)
     # int32 indices and counts: half the memory of int64, ample for 2**31 pucks
     return PuckGrid(np.zeros(nx * ny, np.int32), np.full((nx * ny, capacity), -1, np.int32),
-                    np.full(n_pucks, -1, np.int32), np.array([nx, ny, 0], np.int64),
-                    np.array([cell]), np.zeros((ny, nx + 1), np.int32))
+                    np.full(n_pucks, -1, np.int32), np.array([nx, ny, 0, 0], np.int64),
+                    np.array([cell]), np.zeros((ny, nx + 1), np.int32),
+                    np.zeros((n_pucks if keep_sorted else 0, 2)), np.zeros(ny + 1, np.int64),
+                    np.array([-1], np.int64))
 
 
 def make_csr_grid(width: float, height: float, min_cell: float, n: int) -> CsrGrid:
@@ -113,6 +121,7 @@ def puck_grid_insert(counts, items, slot, shape, cell, row_prefix, k, x, y):
     items[c, n] = k
     counts[c] = n + 1
     slot[k] = c
+    shape[3] += 1
     for j in range(cx + 1, nx + 1):  # O(nx) per event: events are rare, queries are not
         row_prefix[cy, j] += 1
     return True
@@ -138,6 +147,7 @@ def puck_grid_remove(counts, items, slot, shape, row_prefix, k):
     items[c, n - 1] = -1
     counts[c] = n - 1
     slot[k] = -1
+    shape[3] += 1
 
 
 @njit(cache=True, _nrt=False)
@@ -147,6 +157,7 @@ def puck_grid_build(counts, items, slot, shape, cell, row_prefix, puck_xy, puck_
     items[:, :] = -1
     slot[:] = -1
     shape[2] = 0
+    shape[3] += 1
     nx = shape[0]
     ny = shape[1]
     for k in range(puck_xy.shape[0]):
@@ -192,6 +203,32 @@ def pucks_around(x, y, reach, puck_holder, g_counts, g_items, g_shape, g_cell, o
                 out[n] = g_items[cc, a]
                 n += 1
     return n
+
+
+@njit(cache=True, _nrt=False)
+def puck_grid_sort(counts, items, shape, row_prefix, puck_xy, sorted_xy, sorted_base,
+                   sorted_at):
+    """Refresh the cell-ordered positions if the grid changed since they were made.
+
+    The pucks of cells cx0..cx1 of row cy are then sorted_xy[a:b] with
+    a = sorted_base[cy] + row_prefix[cy, cx0], b = sorted_base[cy] + row_prefix[cy, cx1 + 1].
+    """
+    if sorted_at[0] == shape[3]:
+        return
+    nx = shape[0]
+    ny = shape[1]
+    pos = 0
+    for cy in range(ny):
+        sorted_base[cy] = pos
+        for cx in range(nx):
+            cc = cy * nx + cx
+            for i in range(counts[cc]):
+                q = items[cc, i]
+                sorted_xy[pos, 0] = puck_xy[q, 0]
+                sorted_xy[pos, 1] = puck_xy[q, 1]
+                pos += 1
+    sorted_base[ny] = pos
+    sorted_at[0] = shape[3]
 
 
 # ---- CSR grid ------------------------------------------------------------------

@@ -50,7 +50,7 @@ from swarm.kernels.conc import (
     concentration_counts_grid,
     concentration_counts_near,
 )
-from swarm.kernels.grid import cell_range, pucks_around
+from swarm.kernels.grid import cell_range, puck_grid_sort, pucks_around
 from swarm.kernels.kinematics import wrap_angle
 
 N_SECTORS = 5
@@ -275,10 +275,12 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
                                       g_cell, near)
                 concentration_counts_near(x, y, c, s, edges, lookup, wp.conc_range, puck_xy,
                                           near, n_near, obs, i)
-            elif many:
-                concentration_counts_grid(x, y, c, s, edges, lookup, puck_xy, g_counts, g_items,
-                                          g_shape, g_cell, pgrid.row_prefix, conc_dirs,
-                                          conc_spans, obs, i)
+            elif many and pgrid.sorted_xy.shape[0] == puck_xy.shape[0]:
+                puck_grid_sort(g_counts, g_items, g_shape, pgrid.row_prefix, puck_xy,
+                               pgrid.sorted_xy, pgrid.sorted_base, pgrid.sorted_at)
+                concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell,
+                                          pgrid.row_prefix, pgrid.sorted_xy, pgrid.sorted_base,
+                                          conc_dirs, conc_spans, obs, i)
             else:
                 concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder,
                                      wp.conc_range * wp.conc_range, obs, i)

@@ -59,14 +59,15 @@ def test_edge_aligned_headings_and_pucks_on_edge_lines(theta):
     assert np.array_equal(a[:, OBS_CONC:OBS_CONC + 5], b[:, OBS_CONC:OBS_CONC + 5])
 
 
-def test_grid_counts_stay_exact_while_pucks_are_picked_and_dropped():
+@pytest.mark.parametrize("name", ["concentration", "immune_amygdala_advisor"])
+def test_grid_counts_stay_exact_while_pucks_are_picked_and_dropped(name):
+    # controllers that steer by the detectors: a wrong count would change their paths
     s = swarm.apply_overrides(swarm.Scenario(), ["robots.count=6", "time.limit_s=300",
                                                  "time.record_every_s=30"])
     brute = swarm.run(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=1000000"]),
-                      "random_walk", seed=9)
-    grid = swarm.run(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=0"]),
-                     "random_walk", seed=9)
-    assert brute.events["pickups"] > 10
+                      name, seed=9)
+    grid = swarm.run(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=0"]), name, seed=9)
+    assert brute.events["pickups"] > 10 and brute.events["drops"] > 10
     assert np.array_equal(brute.records.puck_xy, grid.records.puck_xy)
     assert np.array_equal(brute.records.robot_xy, grid.records.robot_xy)
 
