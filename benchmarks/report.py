@@ -90,19 +90,19 @@ robots. Each scale point is timed after {scale['config'].get('warmup_steps', 0)}
 The whole-arena concentration detectors cannot be O(1): each robot needs exact counts of all
 pucks in five sectors. Below 7,000 pucks they are counted by brute force (branch-free SIMD,
 ~1.1 ns per puck and robot), above it by the grid method (row by row: puck-by-puck tests only
-in the cells a sector edge crosses, prefix counts for the runs of cells between them):
-O(sqrt(pucks)) per robot for the five sectors together, as issue 7 asks ("sub-linear"), but
-still tens of microseconds per robot at 100,000 pucks. That term is what puts the controllers
-that read the detectors (the heaviest one above) far beyond 3x: exact wedge counting at
-near-constant cost per robot would need a different data structure (linear-space half-plane
-range counting is O(sqrt n) per query at best), and an approximation is not allowed (SPEC §1:
-exact counts).
+in the cells a sector edge crosses, read from cell-ordered positions, and prefix counts for the
+runs of cells between them): O(sqrt(pucks)) per robot for the five sectors together, as issue 7
+asks ("sub-linear"), about 27 us per robot at 100,000 pucks (brute force: 110 us). What keeps
+the heaviest controller within 3x nonetheless is that it reads the detectors only when it
+chooses a new goal sector (every 3 s, and after a drop) and says so in its command
+(`out[CMD_SENSE]`, docs/engine.md): the engine computes them for a robot about once in 30
+steps, with bit-identical results (tested).
 
 The last series is the heaviest controller with the optional finite detector range
 (`sensors.concentration_range` = 1.5 m, the canonical arena's side; exact counts of the pucks
 within it, from the puck grid around the robot): its cost per robot follows the number of
-pucks in range, not the arena, so it stays within 3x. That is a different sensor from the
-chapter's whole-arena detector, offered for large arenas; the studies use the whole arena.
+pucks in range, not the arena. That is a different sensor from the chapter's whole-arena
+detector, offered for large arenas; the studies use the whole arena.
 
 No parallel (prange) step is offered: every stage visits robots in index order, which is what
 makes runs identical across drivers and machines.
