@@ -337,7 +337,7 @@ def rss_kb():
 import swarm
 sys.path.insert(0, {root!r})
 from benchmarks.bench_scale import scale_scenario
-swarm.run(swarm.apply_overrides(swarm.Scenario(), ['time.limit_s=1']), 'random_walk', seed=0)
+swarm.run(swarm.apply_overrides(swarm.Scenario(), ['time.limit_s=1']), {controller!r}, seed=0)
 base = rss_kb()
 base_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 try:  # reset the high-water mark (Linux >= 4.0) so VmHWM is the run's own peak
@@ -349,12 +349,13 @@ except OSError:
 s = scale_scenario({n}, steps={steps}, grid={grid!r})
 tracemalloc.start()
 t0 = time.perf_counter()
-res = swarm.run(s, 'random_walk', seed=1)
+res = swarm.run(s, {controller!r}, seed=1)
 wall = time.perf_counter() - t0
 cur, peak = tracemalloc.get_traced_memory()
 tracemalloc.stop()
 end = rss_kb()
-print(json.dumps({{"robots": s.robots.count, "pucks": s.pucks.grid_rows * s.pucks.grid_cols,
+print(json.dumps({{"controller": {controller!r}, "robots": s.robots.count,
+    "pucks": s.pucks.grid_rows * s.pucks.grid_cols,
     "steps": res.n_steps, "run_wall_s": wall,
     "rss_after_imports_mb": base['VmRSS'] / 1024, "ru_maxrss_before_run_mb": base_peak / 1024,
     "ru_maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -363,8 +364,10 @@ print(json.dumps({{"robots": s.robots.count, "pucks": s.pucks.grid_rows * s.puck
 """
 
 
-def memory_run(n: int, steps: int, grid: tuple[int, int] | None) -> dict[str, Any]:
-    code = _MEMORY_CODE.format(root=str(ROOT), n=n, steps=steps, grid=grid)
+def memory_run(n: int, steps: int, grid: tuple[int, int] | None,
+               controller: str = "random_walk") -> dict[str, Any]:
+    code = _MEMORY_CODE.format(root=str(ROOT), n=n, steps=steps, grid=grid,
+                               controller=controller)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=ROOT)
     row = json.loads(out.stdout.strip().splitlines()[-1])
@@ -494,7 +497,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 "steps": k, "cpu_s": cpu, "ns_per_robot_step_cpu": 1e9 * cpu / (k * bw.n_robots)})
     report["compile"] = compile_times(names, 1 if quick else 3, cold=not quick)
     grid = CAP_GRID if mem_n == NAMED_LARGE[0] else None
-    report["memory"] = memory_run(mem_n, 5 if quick else 20, grid)
+    report["memory_by_controller"] = {name: memory_run(mem_n, 5 if quick else 20, grid, name)
+                                      for name in names}
+    report["memory"] = max(report["memory_by_controller"].values(),
+                           key=lambda m: m["peak_rss_mb"])
 
     rw = report["scale"].get("random_walk", [])
     cr = report["cost_ratio"].get("random_walk", {}).get("ratio_cpu")
@@ -507,11 +513,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 report["canonical"]["robot_steps_per_s_cpu"], TARGET_CANONICAL, "higher"),
         _target("engine / NumPy baseline speed, canonical scenario, same run (CPU)",
                 report["numpy_baseline"]["ratio_cpu"], TARGET_BASELINE_RATIO, "higher"),
-        _target(f"peak resident set (MB), {mem['robots']} robots, {mem['pucks']} pucks, "
-                "whole process", mem["peak_rss_mb"], TARGET_MEMORY_MB, "lower",
-                f"of which {mem['rss_after_imports_mb']:.0f} MB is the interpreter with numpy, "
-                f"numba and the loaded engine before the world is built"),
     ]
+    for name, m in report["memory_by_controller"].items():
+        report["targets"].append(_target(
+            f"peak resident set (MB), {m['robots']} robots, {m['pucks']} pucks, whole process, "
+            f"{name}", m["peak_rss_mb"], TARGET_MEMORY_MB, "lower",
+            f"of which {m['rss_after_imports_mb']:.0f} MB is the interpreter with numpy, "
+            f"numba and the loaded engine before the world is built"))
     for name, c in report["cost_ratio"].items():
         if name != "random_walk":
             report["targets"].append(_target(
