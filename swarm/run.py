@@ -12,6 +12,7 @@ reached goal (navigation), or the time limit (censored).
 from __future__ import annotations
 
 import math
+import sys
 import time
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
@@ -28,7 +29,7 @@ from controllers.api import (
     SENSE_BITS,
     SENSE_CONCENTRATION,
     check_senses,
-    params_to_array,
+    params_array,
 )
 from swarm.kernels.clusters import label_clusters
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
@@ -72,6 +73,15 @@ def resolve_controller(controller: Any) -> Any:
 def senses_of(ctrl: Any) -> frozenset:
     """The optional senses a controller reads (all of them unless it declares fewer)."""
     return check_senses(ctrl.name, getattr(ctrl, "senses", OPTIONAL_SENSES))
+
+
+def own_memory(memory: Any) -> np.ndarray:
+    """The run's own C-contiguous float64 memory: ``init_memory``'s array itself when it
+    is fresh (nothing else refers to it: no copy of a large swarm's state), else a copy."""
+    fresh = (isinstance(memory, np.ndarray) and memory.dtype == np.float64
+             and memory.flags.c_contiguous and memory.flags.writeable and memory.base is None
+             and sys.getrefcount(memory) <= 2)   # held only by this call (and getrefcount)
+    return memory if fresh else np.array(memory, dtype=np.float64, order="C")
 
 
 def resolve_params(ctrl: Any, controller_params: Any) -> Any:
@@ -198,11 +208,11 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     world = World(scenario, seed, senses_of(ctrl))
     wp = world.wp
     n = world.robots.xy.shape[0]
-    memory = np.array(ctrl.init_memory(params, n), dtype=np.float64, order="C")  # own copy
+    memory = own_memory(ctrl.init_memory(params, n))
     if memory.ndim != 2 or memory.shape[0] != n:
         raise ControllerError(f"controller {ctrl.name!r}: init_memory returned shape "
                               f"{memory.shape}, expected ({n}, n_memory)")
-    cparams = params_to_array(params)
+    cparams = params_array(ctrl, params)
     total_steps = steps_per(scenario.time.limit_s, wp.dt)
     record_steps = int(wp.record_steps)
     has_pucks = world.pucks.xy.shape[0] > 0

@@ -110,6 +110,7 @@ class _AlwaysSense(PythonController):
         self.inner = inner
         self.name = f"{inner.name}_always"
         self.Params = inner.Params
+        self.pack_params = inner.pack_params
 
     def init_memory(self, params, n_robots):
         return self.inner.init_memory(params, n_robots)
@@ -193,3 +194,20 @@ def test_check_controller_catches_a_controller_reading_what_it_did_not_request()
         check_controller(Forgetful(), n_steps=20)
     for name in ("concentration", "immune", "immune_amygdala", "immune_amygdala_advisor"):
         check_controller(registry.get(name), n_steps=150)   # their requests are honest
+
+
+def test_a_runs_memory_is_its_own_without_copying_a_fresh_array():
+    from swarm.run import own_memory
+    made = {}
+
+    def make():
+        a = np.zeros((4, 3))
+        made["ptr"] = a.ctypes.data
+        return a
+
+    mine = own_memory(make())      # (outside an assert, which would hold a reference)
+    assert mine.ctypes.data == made["ptr"]                      # fresh: used as it is
+    kept = np.zeros((4, 3))
+    assert own_memory(kept) is not kept                         # still held: copied
+    assert own_memory(kept[:, :2]).flags.owndata                # a view: copied
+    assert own_memory(np.zeros((4, 3), np.float32)).dtype == np.float64
