@@ -54,7 +54,7 @@ import numpy as np  # noqa: E402
 import swarm  # noqa: E402
 from benchmarks import numpy_baseline as nb  # noqa: E402
 from controllers import registry  # noqa: E402
-from controllers.api import params_array  # noqa: E402
+from controllers.api import params_to_array  # noqa: E402
 from swarm.params import steps_per  # noqa: E402
 from swarm.run import senses_of  # noqa: E402
 from swarm.step import STATUS_FAULT, STATUS_OK, compiled_advance, python_advance  # noqa: E402
@@ -152,7 +152,7 @@ def step_world(world: swarm.World, ctrl: Any, params: Any, n_steps: int, warmup:
     cost."""
     n = world.robots.xy.shape[0]
     memory = np.ascontiguousarray(ctrl.init_memory(params, n), dtype=np.float64)
-    cparams = params_array(ctrl, params)
+    cparams = params_to_array(params)
     loop = compiled_advance(world.wp, world.robots, world.pucks, world.obst, world.pgrid,
                             world.rgrid, world.scratch) if ctrl.compiled else None
     # swarm.run rebuilds an overflowed puck grid between record intervals; keep that

@@ -75,7 +75,7 @@ from controllers.api import (
     SECTOR_CENTRES,
     SENSE_BITS,
     SENSE_CONCENTRATION,
-    params_array,
+    params_to_array,
 )
 from swarm.kernels.sense import sector_boundaries, sector_geometry
 from swarm.params import MODE_BECKERS, world_params
@@ -641,7 +641,7 @@ def run_steps(world: NumpyWorld, controller: Any, n_steps: int, step0: int = 0,
     Raises ``RuntimeError`` naming the robot and step of an invalid command.
     """
     params = controller.make_params()
-    cparams = params_array(controller, params)
+    cparams = params_to_array(params)
     n = world.n_robots
     if memory is None:
         memory = np.ascontiguousarray(controller.init_memory(params, n), dtype=np.float64)

@@ -1,10 +1,16 @@
 """The idiotypic immune network core (SPEC §2.3; lit: Farmer 1986, Ishiguro 1995, Watanabe 1999).
 
-One network of ``n`` antibodies against an antigen of ``n_ag`` epitope entries.
-Its state lives in a robot's memory row, at offsets given by a ``NetLayout``:
+One network of ``n`` antibodies against an antigen of ``n_ag`` epitope entries
+lives in a robot's memory row, at offsets given by a ``NetLayout``:
 
 - ``A``    (n,)        concentrations A_i (the state)
 - ``a``    (n,)        squashed concentrations a_i = 1 / (1 + exp(0.5 - A_i))
+- ``M``    the designed stimulation/suppression matrix m_ij (n, n), stored as
+           K^T where K = M^T - M (K_ij is the net coefficient of a_j in
+           antibody i's network term): n rows of n, row j holding K_ij for
+           every i
+- ``P``    the paratopes (n, n_ag), m_i = sum_k P_ik g_k is antibody i's affinity
+           to the antigen g; stored as P^T (n_ag rows of n)
 - ``gain`` (n,)        a multiplier of each antibody's antigen stimulation
                        (1 by default; the artificial amygdala scales the
                        goal-following ones)
@@ -17,17 +23,6 @@ Its state lives in a robot's memory row, at offsets given by a ``NetLayout``:
                        last sub-step moved no antibody, so the next one can
                        reuse it (``write_network`` clears it; so must any code
                        that writes ``a`` itself)
-
-Its matrices are the same for every robot, so they live once in the array of
-constants the controller's ``decide`` receives (``pack`` writes them; see
-``controllers.immune.pack_params``), at offsets ``oM`` and ``oP``:
-
-- ``M``    the designed stimulation/suppression matrix m_ij (n, n), stored as
-           K^T where K = M^T - M (K_ij is the net coefficient of a_j in
-           antibody i's network term): n rows of n, row j holding K_ij for
-           every i
-- ``P``    the paratopes (n, n_ag), m_i = sum_k P_ik g_k is antibody i's affinity
-           to the antigen g; stored as P^T (n_ag rows of n)
 
 The matrices are stored transposed so that the kernel accumulates the terms of
 all n antibodies at once, one column j at a time: a straight loop over n
@@ -46,12 +41,12 @@ tends to 0 and it can never wake up (the factor a_i), without the ceiling an
 antibody stimulated for a long time needs as long to be suppressed. The
 antibody of highest a_i acts (``winner``).
 
-Each controller builds its matrices from a few named weights (``build_*`` in
-the controller modules) and appends them, once, to its flat params array
-(``Controller.pack_params``): per robot only the state above is kept (a tenth
-of what the matrices take), the kernel stays generic (one core serves the
-12-antibody navigator and the 3-antibody pick-up network) and allocates
-nothing.
+Why the matrices sit in the memory row rather than in the flat params: the
+params array holds only the named scalar ``Params`` fields; each controller
+builds its matrices from a few named weights (``build_*`` in the controller
+modules) when it initialises memory, so the kernel stays generic (one core
+serves the 12-antibody navigator and the 3-antibody pick-up network) and
+allocates nothing.
 """
 
 from __future__ import annotations
@@ -67,12 +62,14 @@ SQUASH_SHIFT = 0.5
 
 
 class NetLayout(NamedTuple):
-    """Offsets of one network's state in a memory row (see the module docstring)."""
+    """Offsets of one network's arrays in a memory row (see the module docstring)."""
 
     n: int
     n_ag: int
     A: int
     a: int
+    M: int
+    P: int
     gain: int
     rank: int
     g: int
@@ -87,20 +84,24 @@ def layout(n: int, n_ag: int, start: int) -> NetLayout:
     """The layout of a network of ``n`` antibodies and ``n_ag`` epitopes from ``start``."""
     o = start
     offs = {}
-    for name, size in (("A", n), ("a", n), ("gain", n), ("rank", n), ("g", n_ag), ("m", n),
-                       ("acc", n), ("net", n), ("fresh", 1)):
+    for name, size in (("A", n), ("a", n), ("M", n * n), ("P", n_ag * n), ("gain", n),
+                       ("rank", n), ("g", n_ag), ("m", n), ("acc", n), ("net", n), ("fresh", 1)):
         offs[name] = o
         o += size
     return NetLayout(n=n, n_ag=n_ag, end=o, **offs)
 
 
-def write_network(row: np.ndarray, lay: NetLayout, rank: np.ndarray, A0: float) -> None:
-    """Initialise a network's state in a memory row: A = A0, a = squash(A0), gain = 1."""
+def write_network(row: np.ndarray, lay: NetLayout, M: np.ndarray, P: np.ndarray,
+                  rank: np.ndarray, A0: float) -> None:
+    """Initialise a network in a memory row: A = A0, a = squash(A0), gain = 1, g = m = 0."""
     n, n_ag = lay.n, lay.n_ag
-    if rank.shape != (n,):
-        raise ValueError(f"network rank shape {rank.shape} for n={n}")
+    if M.shape != (n, n) or P.shape != (n, n_ag) or rank.shape != (n,):
+        raise ValueError(f"network shapes: M {M.shape}, P {P.shape}, rank {rank.shape} for "
+                         f"n={n}, n_ag={n_ag}")
     row[lay.A:lay.A + n] = A0
     row[lay.a:lay.a + n] = squash(A0)
+    row[lay.M:lay.M + n * n] = (M.T - M).T.ravel()   # K^T, row j = column j of K
+    row[lay.P:lay.P + n_ag * n] = P.T.ravel()
     row[lay.gain:lay.gain + n] = 1.0
     row[lay.rank:lay.rank + n] = rank
     row[lay.g:lay.g + n_ag] = 0.0
@@ -110,23 +111,15 @@ def write_network(row: np.ndarray, lay: NetLayout, rank: np.ndarray, A0: float) 
     row[lay.fresh] = 0.0
 
 
-def pack(M: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """A network's constants as ``integrate`` reads them: K^T (n * n) then P^T (n_ag * n)."""
-    n, n_ag = P.shape
-    if M.shape != (n, n):
-        raise ValueError(f"network shapes: M {M.shape}, P {P.shape}")
-    return np.concatenate([(M.T - M).T.ravel(), P.T.ravel()])
-
-
-def net_matrix(prm: np.ndarray, off: int, n: int) -> np.ndarray:
+def net_matrix(row: np.ndarray, off: int, n: int) -> np.ndarray:
     """The stored K = M^T - M back as an (n, n) array (for inspection and tests)."""
-    return prm[off:off + n * n].reshape(n, n).T.copy()
+    return row[off:off + n * n].reshape(n, n).T.copy()
 
 
-def dense(prm: np.ndarray, off: int, shape: tuple[int, int]) -> np.ndarray:
+def dense(row: np.ndarray, off: int, shape: tuple[int, int]) -> np.ndarray:
     """The stored paratopes P back as an (n, n_ag) array (for inspection and tests)."""
     n, n_ag = shape
-    return prm[off:off + n_ag * n].reshape(n_ag, n).T.copy()
+    return row[off:off + n_ag * n].reshape(n_ag, n).T.copy()
 
 
 @njit(cache=True, _nrt=False)
@@ -136,8 +129,8 @@ def squash(A):
 
 
 @njit(cache=True, _nrt=False)
-def affinities(mem, prm, n, n_ag, oP, og, om):
-    """m_i = sum_k P_ik g_k into mem[om:om + n] (P^T at prm[oP:])."""
+def affinities(mem, n, n_ag, oP, og, om):
+    """m_i = sum_k P_ik g_k into mem[om:om + n] (P^T at oP)."""
     for i in range(n):
         mem[om + i] = 0.0
     for k in range(n_ag):
@@ -145,12 +138,12 @@ def affinities(mem, prm, n, n_ag, oP, og, om):
         if gk != 0.0:
             row = oP + k * n
             for i in range(n):
-                mem[om + i] += prm[row + i] * gk
+                mem[om + i] += mem[row + i] * gk
 
 
 @njit(cache=True, _nrt=False)
-def integrate(mem, prm, n, n_ag, oA, oa, oM, oP, ogain, og, om, oacc, onet, ofresh, alpha,
-              beta, k, dt, n_sub, A_lo, A_hi):
+def integrate(mem, n, n_ag, oA, oa, oM, oP, ogain, og, om, oacc, onet, ofresh, alpha, beta,
+              k, dt, n_sub, A_lo, A_hi):
     """Advance the concentrations by dt (s) in n_sub Euler sub-steps, then refresh a.
 
     The a_j of a sub-step are those at its start (a synchronous update), so the
@@ -159,7 +152,7 @@ def integrate(mem, prm, n, n_ag, oA, oa, oM, oP, ogain, og, om, oacc, onet, ofre
     sets it), which saves most of the exponentials; the network terms are summed
     again only after some a_j moved (``fresh``), which saves most of the sums.
     """
-    affinities(mem, prm, n, n_ag, oP, og, om)
+    affinities(mem, n, n_ag, oP, og, om)
     h = dt / n_sub
     for _ in range(n_sub):
         if mem[ofresh] == 0.0:
@@ -170,7 +163,7 @@ def integrate(mem, prm, n, n_ag, oA, oa, oM, oP, ogain, og, om, oacc, onet, ofre
                 aj = mem[oa + j]
                 row = oM + j * n
                 for i in range(n):
-                    mem[onet + i] += prm[row + i] * aj
+                    mem[onet + i] += mem[row + i] * aj
             mem[ofresh] = 1.0
         for i in range(n):
             rate = alpha * mem[onet + i] + beta * mem[ogain + i] * mem[om + i] - k

@@ -133,14 +133,6 @@ def params_to_array(params: NamedTuple) -> np.ndarray:
     return np.ascontiguousarray([float(v) for v in params], dtype=np.float64)
 
 
-def params_array(ctrl: Any, params: NamedTuple) -> np.ndarray:
-    """The flat float64 array ``ctrl.decide`` receives for ``params``: the fields in
-    order, then whatever constants the controller appends (``pack_params``)."""
-    pack = getattr(ctrl, "pack_params", None)
-    arr = params_to_array(params) if pack is None else pack(params)
-    return np.ascontiguousarray(arr, dtype=np.float64)
-
-
 def field_index(params_type: type, name: str) -> int:
     """Index of a ``Params`` field in the flat array (a compile-time constant)."""
     return params_type._fields.index(name)
@@ -153,10 +145,7 @@ class Controller:
     ``decide`` is an ``@njit(DECIDE_SIG)`` function; ``init_memory(params,
     n_robots)`` returns the C-contiguous ``(n_robots, n_memory)`` float64
     initial state; ``validate(params)`` raises ``ValueError`` naming a bad
-    field and its valid range. ``pack_params(params)``, if given, returns the
-    flat params array: the fields in order (``params_to_array``) followed by
-    constants every robot shares (the immune networks' matrices), so they are
-    not copied into each robot's memory. ``senses`` names the optional senses
+    field and its valid range. ``senses`` names the optional senses
     (``OPTIONAL_SENSES``) ``decide`` reads; the default is all of them, and a
     controller that leaves one out is spared its cost (``check_controller``
     verifies that it really does not read it).
@@ -170,7 +159,6 @@ class Controller:
     validate: Callable[[Any], None] = field(default=lambda params: None)
     compiled: bool = True
     senses: frozenset = OPTIONAL_SENSES
-    pack_params: Callable[[Any], np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "senses", check_senses(self.name, self.senses))
@@ -236,7 +224,7 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
     from swarm.kernels import rng
 
     params = ctrl.make_params()
-    p = params_array(ctrl, params)
+    p = params_to_array(params)
 
     senses = check_senses(ctrl.name, getattr(ctrl, "senses", OPTIONAL_SENSES))
     declared = sense_mask(senses)

@@ -86,7 +86,6 @@ from controllers.api import (
     SENSE_BIT_CONCENTRATION,
     Controller,
     field_index,
-    params_to_array,
 )
 from swarm.kernels import rng
 from swarm.kernels.kinematics import wrap_angle
@@ -239,10 +238,10 @@ NAV = net.layout(N_NAV, N_NAV_EPITOPES, mo.MOTION_MEMORY + 8)
 PICK = net.layout(N_PICK, N_PICK_EPITOPES, NAV.end)
 N_MEMORY = PICK.end
 
-_NAV_A, _NAV_a = NAV.A, NAV.a
+_NAV_A, _NAV_a, _NAV_M, _NAV_P = NAV.A, NAV.a, NAV.M, NAV.P
 _NAV_GAIN, _NAV_RANK, _NAV_G, _NAV_m, _NAV_ACC = NAV.gain, NAV.rank, NAV.g, NAV.m, NAV.acc
 _NAV_NET, _NAV_FRESH = NAV.net, NAV.fresh
-_PK_A, _PK_a = PICK.A, PICK.a
+_PK_A, _PK_a, _PK_M, _PK_P = PICK.A, PICK.a, PICK.M, PICK.P
 _PK_GAIN, _PK_RANK, _PK_G, _PK_m, _PK_ACC = PICK.gain, PICK.rank, PICK.g, PICK.m, PICK.acc
 _PK_NET, _PK_FRESH = PICK.net, PICK.fresh
 _SECTOR_STEP = mo.SECTOR_STEP
@@ -280,52 +279,14 @@ def build_pickup(p: NamedTuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return M, P, rank
 
 
-# The networks' matrices are shared by every robot: they follow the named fields in the
-# params array ``decide`` receives (``pack_params``), whose last entry says where they
-# start (the immune variants have more named fields). Offsets from that start:
-MAT_NAV_M = 0
-MAT_NAV_P = MAT_NAV_M + N_NAV * N_NAV
-MAT_PICK_M = MAT_NAV_P + N_NAV_EPITOPES * N_NAV
-MAT_PICK_P = MAT_PICK_M + N_PICK * N_PICK
-MAT_SIZE = MAT_PICK_P + N_PICK_EPITOPES * N_PICK
-
-
-def pack_params(params: NamedTuple) -> np.ndarray:
-    """The flat params of an immune controller: the named fields, both networks'
-    matrices, then the index where the matrices start."""
-    fields = params_to_array(params)
-    M, P, _ = build_navigator(params)
-    Mp, Pp, _ = build_pickup(params)
-    mats = np.concatenate([net.pack(M, P), net.pack(Mp, Pp)])
-    assert mats.shape[0] == MAT_SIZE
-    return np.concatenate([fields, mats, [float(fields.shape[0])]])
-
-
-@njit(cache=True, _nrt=False)
-def matrices_at(params):
-    """Where the networks' matrices start in the params array (``pack_params``)."""
-    return int(params[params.shape[0] - 1])
-
-
-@njit(cache=True, _nrt=False)
-def packed_ok(params, out):
-    """False, with a non-finite command (a fault the engine reports), when ``params`` was
-    not made by ``pack_params`` (``controllers.api.params_array`` does that)."""
-    n = params.shape[0]
-    if n > MAT_SIZE and params[n - 1] == n - 1 - MAT_SIZE:
-        return True
-    out[CMD_MODE] = math.nan
-    return False
-
-
 def init_memory(params: NamedTuple, n_robots: int, n_memory: int = N_MEMORY) -> np.ndarray:
     """Per-robot state: motion phase, goal heading, and both networks at the floor."""
     m = np.zeros((n_robots, n_memory))
-    _, _, rank = build_navigator(params)
-    _, _, rp = build_pickup(params)
+    M, P, rank = build_navigator(params)
+    Mp, Pp, rp = build_pickup(params)
     for r in range(n_robots):
-        net.write_network(m[r], NAV, rank, params.a_floor)
-        net.write_network(m[r], PICK, rp, params.p_floor)
+        net.write_network(m[r], NAV, M, P, rank, params.a_floor)
+        net.write_network(m[r], PICK, Mp, Pp, rp, params.p_floor)
     m[:, MEM_WINNER] = AB_STRAIGHT
     m[:, MEM_TURN_SIGN] = 1.0
     m[:, MEM_PICK_WINNER] = AB_IGNORE
@@ -381,9 +342,7 @@ def nav_antigen(obs, memory):
 @njit(cache=True, _nrt=False)
 def nav_select(memory, params, dt):
     """Integrate the navigator for one step; the acting antibody."""
-    base = matrices_at(params)
-    net.integrate(memory, params, N_NAV, N_NAV_EPITOPES, _NAV_A, _NAV_a, base + MAT_NAV_M,
-                  base + MAT_NAV_P, _NAV_GAIN,
+    net.integrate(memory, N_NAV, N_NAV_EPITOPES, _NAV_A, _NAV_a, _NAV_M, _NAV_P, _NAV_GAIN,
                   _NAV_G, _NAV_m, _NAV_ACC, _NAV_NET, _NAV_FRESH, params[_ALPHA], params[_BETA],
                   params[_DECAY], dt, int(params[_NSUB]), params[_A_LO], params[_A_HI])
     return net.winner(memory, N_NAV, _NAV_a, _NAV_RANK, AB_STRAIGHT, params[_A_LO])
@@ -442,9 +401,7 @@ def pick_antigen(obs, memory):
 
 @njit(cache=True, _nrt=False)
 def pick_select(memory, params, dt):
-    base = matrices_at(params)
-    net.integrate(memory, params, N_PICK, N_PICK_EPITOPES, _PK_A, _PK_a, base + MAT_PICK_M,
-                  base + MAT_PICK_P, _PK_GAIN, _PK_G,
+    net.integrate(memory, N_PICK, N_PICK_EPITOPES, _PK_A, _PK_a, _PK_M, _PK_P, _PK_GAIN, _PK_G,
                   _PK_m, _PK_ACC, _PK_NET, _PK_FRESH, params[_P_ALPHA], params[_P_BETA],
                   params[_P_DECAY], dt, int(params[_NSUB]), params[_P_LO], params[_A_HI])
     w = net.winner(memory, N_PICK, _PK_a, _PK_RANK, AB_IGNORE, params[_P_LO])
@@ -483,8 +440,6 @@ def request_senses(memory, step, out):
 
 @njit(DECIDE_SIG, cache=True, _nrt=False)
 def decide(obs, memory, params, seed, robot, step, out):
-    if not packed_ok(params, out):
-        return
     dt = obs[OBS_DT]
     goal_sense(obs, memory, params, step)
     nav_antigen(obs, memory)
@@ -503,5 +458,4 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
-    pack_params=pack_params,
 )

@@ -110,8 +110,6 @@ def nav_emotion(obs, memory, params):
 
 @njit(DECIDE_SIG, cache=True, _nrt=False)
 def decide(obs, memory, params, seed, robot, step, out):
-    if not immune.packed_ok(params, out):
-        return
     dt = obs[OBS_DT]
     immune.goal_sense(obs, memory, params, step)
     immune.nav_antigen(obs, memory)
@@ -132,5 +130,4 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
-    pack_params=immune.pack_params,
 )

@@ -29,7 +29,7 @@ from controllers.api import (
     SENSE_BITS,
     SENSE_CONCENTRATION,
     check_senses,
-    params_array,
+    params_to_array,
 )
 from swarm.kernels.clusters import label_clusters
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
@@ -212,7 +212,7 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     if memory.ndim != 2 or memory.shape[0] != n:
         raise ControllerError(f"controller {ctrl.name!r}: init_memory returned shape "
                               f"{memory.shape}, expected ({n}, n_memory)")
-    cparams = params_array(ctrl, params)
+    cparams = params_to_array(params)
     total_steps = steps_per(scenario.time.limit_s, wp.dt)
     record_steps = int(wp.record_steps)
     has_pucks = world.pucks.xy.shape[0] > 0

@@ -25,7 +25,7 @@ from controllers.api import (
     OBS_THETA,
     OBS_V,
     OBS_V_MAX,
-    params_array,
+    params_to_array,
 )
 
 
@@ -57,7 +57,7 @@ class Driver:
     def __init__(self, ctrl, **overrides) -> None:
         self.ctrl = ctrl
         self.params = ctrl.make_params(**overrides)
-        self.p = params_array(ctrl, self.params)
+        self.p = params_to_array(self.params)
         self.memory = np.ascontiguousarray(ctrl.init_memory(self.params, 1)[0])
         self.out = np.zeros(CMD_SIZE)
         self.step = 0

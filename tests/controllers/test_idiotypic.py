@@ -31,18 +31,16 @@ def test_integrate_matches_the_written_out_equation():
     row = np.zeros(lay.end + 1)
     M = rng.uniform(0, 1, (n, n))
     P = rng.uniform(0, 1, (n, n_ag))
-    net.write_network(row, lay, np.zeros(n), 0.2)
-    prm = np.concatenate([[7.0, 7.0], net.pack(M, P)])   # the constants, after two others
-    oM, oP = 2, 2 + n * n
+    net.write_network(row, lay, M, P, np.zeros(n), 0.2)
     row[lay.A:lay.A + n] = [0.1, -0.5, 1.0, 0.3]
     row[lay.a:lay.a + n] = 1.0 / (1.0 + np.exp(0.5 - row[lay.A:lay.A + n]))  # the invariant
     row[lay.gain:lay.gain + n] = [1.0, 0.5, -1.0, 1.0]
     g = np.array([1.0, 0.0, 1.0])
     row[lay.g:lay.g + n_ag] = g
     A0 = row[lay.A:lay.A + n].copy()
-    np.testing.assert_allclose(net.net_matrix(prm, oM, n), M.T - M, rtol=0, atol=1e-15)
-    np.testing.assert_array_equal(net.dense(prm, oP, (n, n_ag)), P)
-    net.integrate(row, prm, n, n_ag, lay.A, lay.a, oM, oP, lay.gain, lay.g, lay.m, lay.acc,
+    np.testing.assert_allclose(net.net_matrix(row, lay.M, n), M.T - M, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(net.dense(row, lay.P, (n, n_ag)), P)
+    net.integrate(row, n, n_ag, lay.A, lay.a, lay.M, lay.P, lay.gain, lay.g, lay.m, lay.acc,
                   lay.net, lay.fresh, 2.0, 3.0, 1.0, 0.1, 3, -1.0, 3.0)
     want = _euler_reference(A0, M, P, g, np.array([1.0, 0.5, -1.0, 1.0]), 2.0, 3.0, 1.0, 0.1, 3,
                             -1.0, 3.0)
@@ -54,37 +52,10 @@ def test_integrate_matches_the_written_out_equation():
 def test_winner_takes_highest_a_then_rank_and_idles_at_the_floor():
     lay = net.layout(3, 1, 0)
     row = np.zeros(lay.end)
-    net.write_network(row, lay, np.array([0.0, 5.0, 1.0]), -1.0)
+    net.write_network(row, lay, np.zeros((3, 3)), np.zeros((3, 1)), np.array([0.0, 5.0, 1.0]),
+                      -1.0)
     assert net.winner(row, 3, lay.a, lay.rank, 2, -1.0) == 2       # all at the floor: idle
     row[lay.a:lay.a + 3] = [0.9, 0.5, 0.9]
     assert net.winner(row, 3, lay.a, lay.rank, 1, -1.0) == 2       # tie 0/2: rank 1 > 0
     row[lay.a:lay.a + 3] = [0.95, 0.5, 0.9]
     assert net.winner(row, 3, lay.a, lay.rank, 1, -1.0) == 0
-
-
-def test_the_immune_controllers_refuse_params_without_their_shared_matrices():
-    import math as _math
-
-    from controllers import registry
-    from controllers.api import (
-        CMD_MODE,
-        CMD_SIZE,
-        OBS_DT,
-        OBS_OMEGA_MAX,
-        OBS_SIZE,
-        OBS_V_MAX,
-        params_array,
-        params_to_array,
-    )
-    for name in ("immune", "immune_amygdala", "immune_amygdala_advisor"):
-        ctrl = registry.get(name)
-        params = ctrl.make_params()
-        packed = params_array(ctrl, params)
-        assert packed.shape[0] > len(params)            # the matrices follow the fields
-        obs, out = np.zeros(OBS_SIZE), np.zeros(CMD_SIZE)
-        obs[OBS_DT], obs[OBS_V_MAX], obs[OBS_OMEGA_MAX] = 0.1, 0.1, 2.0   # open floor
-        memory = np.ascontiguousarray(ctrl.init_memory(params, 1)[0])
-        ctrl.decide(obs, memory, params_to_array(params), 1, 0, 0, out)
-        assert _math.isnan(out[CMD_MODE])                # a fault, not a read out of bounds
-        ctrl.decide(obs, memory, packed, 1, 0, 0, out)
-        assert not _math.isnan(out[CMD_MODE])

@@ -110,7 +110,6 @@ class _AlwaysSense(PythonController):
         self.inner = inner
         self.name = f"{inner.name}_always"
         self.Params = inner.Params
-        self.pack_params = inner.pack_params
 
     def init_memory(self, params, n_robots):
         return self.inner.init_memory(params, n_robots)
