@@ -5,7 +5,9 @@
     STAGES = ("sense", "decide", "track", "move", "grip")
     for each step:
         sense   robot grid rebuilt; IR bits, C_i, puck ahead ...  kernels/sense.py
-        decide  controller.decide(obs[i], memory[i], ...) -> cmd[i], checked
+        decide  controller.decide(obs[i], memory[i], ...) -> cmd[i], checked;
+                cmd[i, CMD_SENSE] (pre-filled with the declared senses) says
+                which optional senses robot i needs at the next step
         track   MODE_HEADING: Kanayama law -> (v, omega); MODE_VELOCITY: as given;
                 both clipped to v_max, omega_max                   kernels/kinematics.py
         move    exact arc, clipped against walls/obstacles/robots kernels/collide.py
