@@ -73,8 +73,7 @@ from controllers.api import (
     OBS_Y,
     OPTIONAL_SENSES,
     SECTOR_CENTRES,
-    SENSE_BITS,
-    SENSE_CONCENTRATION,
+    SENSE_BIT_CONCENTRATION,
     params_to_array,
 )
 from swarm.kernels.sense import sector_boundaries, sector_geometry
@@ -189,7 +188,7 @@ class NumpyWorld:
         self.scenario = scenario
         self.seed = int(seed)
         self.wp = wp = world_params(scenario, senses)
-        self.conc = bool(int(wp.sense_mask) & SENSE_BITS[SENSE_CONCENTRATION])
+        self.conc = bool(int(wp.sense_mask) & SENSE_BIT_CONCENTRATION)
         if self.conc and scenario.sensors.concentration_range is not None:
             raise NotImplementedError("numpy_baseline models whole-arena concentration "
                                       "detectors only; sensors.concentration_range is set")

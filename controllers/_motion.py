@@ -22,6 +22,7 @@ from controllers.api import (
     CMD_HEADING,
     CMD_MODE,
     CMD_OMEGA,
+    CMD_SENSE,
     CMD_SPEED,
     CMD_V,
     MODE_HEADING,
@@ -34,6 +35,7 @@ from controllers.api import (
     OBS_PUCK_AHEAD,
     OBS_THETA,
     SECTOR_CENTRES,
+    SENSE_BIT_CONCENTRATION,
 )
 from swarm.kernels.kinematics import clip, wrap_angle
 
@@ -146,6 +148,13 @@ def begin(memory, theta, step, wander_steps, mem_next_wander):
     if math.isnan(memory[MEM_TARGET]):
         cruise(memory, theta)
         memory[mem_next_wander] = step + wander_steps
+
+
+@njit(cache=True, _nrt=False)
+def request_concentration(out, step, next_read):
+    """Ask for the concentration detectors at the next step only if it reads them: a
+    controller that reads them from step ``next_read`` on (``out[CMD_SENSE]``)."""
+    out[CMD_SENSE] = SENSE_BIT_CONCENTRATION if step + 1 >= next_read else 0.0
 
 
 @njit(cache=True, _nrt=False)

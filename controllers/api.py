@@ -87,7 +87,10 @@ SENSE_CONCENTRATION = "concentration"
 OPTIONAL_SENSES = frozenset({SENSE_CONCENTRATION})
 #: Each optional sense's bit in ``out[CMD_SENSE]``.
 SENSE_BITS = {SENSE_CONCENTRATION: 1}
-SENSE_BIT_CONCENTRATION = 1.0
+SENSE_BIT_CONCENTRATION = SENSE_BITS[SENSE_CONCENTRATION]
+#: The mask of every optional sense: a valid ``out[CMD_SENSE]`` is a whole number in
+#: [0, SENSE_ALL].
+SENSE_ALL = sum(SENSE_BITS.values())
 
 
 def sense_mask(senses: frozenset) -> float:
@@ -228,8 +231,6 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
 
     senses = check_senses(ctrl.name, getattr(ctrl, "senses", OPTIONAL_SENSES))
     declared = sense_mask(senses)
-    conc_bit = SENSE_BITS[SENSE_CONCENTRATION]
-    all_bits = sum(SENSE_BITS.values())
 
     def one_pass(honour_requests: bool) -> tuple[np.ndarray, np.ndarray]:
         """Every step's commands and the final memory; with ``honour_requests`` the
@@ -246,7 +247,7 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
         for step in range(n_steps):
             for r in range(n_robots):
                 _synthetic_obs(obs, seed, r, step, rng)
-                if honour_requests and not int(declared) & int(wanted[r]) & conc_bit:
+                if honour_requests and not int(declared) & int(wanted[r]) & SENSE_BIT_CONCENTRATION:
                     obs[OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
                 out[:] = np.nan
                 out[CMD_SENSE] = declared   # as the engine does before every call
@@ -260,9 +261,9 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
                 if out[CMD_GRIP] not in (GRIP_KEEP, GRIP_PICK, GRIP_DROP):
                     raise AssertionError(f"{ctrl.name}: out[CMD_GRIP]={out[CMD_GRIP]} is not "
                                          "GRIP_KEEP, GRIP_PICK or GRIP_DROP")
-                if out[CMD_SENSE] not in range(all_bits + 1):
+                if out[CMD_SENSE] not in range(SENSE_ALL + 1):
                     raise AssertionError(f"{ctrl.name}: out[CMD_SENSE]={out[CMD_SENSE]} is not a "
-                                         f"mask of SENSE_BITS (a whole number in [0, {all_bits}])")
+                                         f"mask of SENSE_BITS (a whole number in [0, {SENSE_ALL}])")
                 wanted[r] = out[CMD_SENSE]
                 outs[step, r] = out
             if not np.all(np.isfinite(memory)):

@@ -32,7 +32,6 @@ from numba import njit
 
 from controllers import _motion as mo
 from controllers.api import (
-    CMD_SENSE,
     DECIDE_SIG,
     GRIP_DROP,
     GRIP_KEEP,
@@ -42,7 +41,6 @@ from controllers.api import (
     OBS_HOLDING,
     OBS_IR,
     OBS_THETA,
-    SENSE_BIT_CONCENTRATION,
     Controller,
     field_index,
 )
@@ -136,7 +134,7 @@ def decide(obs, memory, params, seed, robot, step, out):
     mo.act(memory, obs, params[_CRUISE], params[_BACKOFF_SPEED], params[_TURN_TOL] * _D2R, out)
     mo.keep_grip(out, grip)
     # the detectors are read again once MEM_NEXT_STEER is reached (at once after a drop)
-    out[CMD_SENSE] = SENSE_BIT_CONCENTRATION if step + 1 >= memory[MEM_NEXT_STEER] else 0.0
+    mo.request_concentration(out, step, memory[MEM_NEXT_STEER])
 
 
 CONTROLLER = Controller(

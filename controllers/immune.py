@@ -64,7 +64,6 @@ from controllers.api import (
     CMD_HEADING,
     CMD_MODE,
     CMD_OMEGA,
-    CMD_SENSE,
     CMD_SPEED,
     CMD_V,
     DECIDE_SIG,
@@ -83,7 +82,6 @@ from controllers.api import (
     OBS_IR,
     OBS_PUCK_AHEAD,
     OBS_THETA,
-    SENSE_BIT_CONCENTRATION,
     Controller,
     field_index,
 )
@@ -435,7 +433,7 @@ def finish(pw, obs, memory, params, seed, robot, step, out):
 def request_senses(memory, step, out):
     """Ask for the concentration detectors only for a step that reads them: the goal
     sector is chosen again once ``MEM_NEXT_STEER`` is reached (or after a drop)."""
-    out[CMD_SENSE] = SENSE_BIT_CONCENTRATION if step + 1 >= memory[MEM_NEXT_STEER] else 0.0
+    mo.request_concentration(out, step, memory[MEM_NEXT_STEER])
 
 
 @njit(DECIDE_SIG, cache=True, _nrt=False)

@@ -26,8 +26,7 @@ from controllers.api import (
     OBS_SIZE,
     OPTIONAL_SENSES,
     SECTOR_CENTRES,
-    SENSE_BITS,
-    SENSE_CONCENTRATION,
+    SENSE_BIT_CONCENTRATION,
     check_senses,
     params_to_array,
 )
@@ -108,7 +107,7 @@ class World:
         self.capacity = scenario.engine.puck_cell_capacity
         self.grid_growths = 0
         # the grid concentration method scans cell-ordered positions: kept only if used
-        self.keep_sorted = bool(int(wp.sense_mask) & SENSE_BITS[SENSE_CONCENTRATION]) and \
+        self.keep_sorted = bool(int(wp.sense_mask) & SENSE_BIT_CONCENTRATION) and \
             wp.conc_range == math.inf and p >= wp.conc_grid_min_pucks
         self.pgrid = make_puck_grid(wp.width, wp.height, wp.cluster_dist, p, self.capacity,
                                     self.keep_sorted)

@@ -51,7 +51,7 @@ from controllers.api import (
     GRIP_PICK,
     MODE_HEADING,
     MODE_VELOCITY,
-    SENSE_BITS,
+    SENSE_ALL,
 )
 from swarm.kernels.collide import clip_move, static_clearance
 from swarm.kernels.grid import CsrGrid, PuckGrid, cell_range, csr_build
@@ -62,8 +62,6 @@ from swarm.params import WorldParams
 from swarm.state import Obstacles, Pucks, Robots
 
 STAGES = ("sense", "decide", "track", "move", "grip")
-
-SENSE_ALL = float(sum(SENSE_BITS.values()))   # the mask of every optional sense
 
 # status codes returned by the loop (status[0]); details in status[1:]
 STATUS_OK = 0
@@ -84,7 +82,7 @@ FAULT_MESSAGES = {
     FAULT_SPEED: "returned a speed outside the valid range",
     FAULT_OMEGA: "returned an angular velocity outside [-omega_max, omega_max]",
     FAULT_RAISED: "raised an exception",
-    FAULT_SENSE: f"returned a sense request that is not a whole number in [0, {SENSE_ALL:g}] "
+    FAULT_SENSE: f"returned a sense request that is not a whole number in [0, {SENSE_ALL}] "
                  "(a mask of controllers.api.SENSE_BITS)",
 }
 

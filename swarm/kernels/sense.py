@@ -36,8 +36,7 @@ from controllers.api import (
     OBS_V_MAX,
     OBS_X,
     OBS_Y,
-    SENSE_BITS,
-    SENSE_CONCENTRATION,
+    SENSE_BIT_CONCENTRATION,
 )
 from swarm.kernels.collide import (
     point_rect_distance,
@@ -54,7 +53,6 @@ from swarm.kernels.grid import cell_range, puck_grid_sort, pucks_around
 from swarm.kernels.kinematics import wrap_angle
 
 N_SECTORS = 5
-SENSE_CONC_BIT = SENSE_BITS[SENSE_CONCENTRATION]
 
 
 def sector_geometry(centres_rad, half_rad):
@@ -263,7 +261,7 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
         s = rcs[i, 1]
         ir_bits(i, x, y, c, s, sector_geom, ws, wp.ir_reach, wp.robot_radius, wp.width,
                 wp.height, circles, rects, rxy, r_start, r_items, r_shape, r_cell, obs, i)
-        if (int(wp.sense_mask) & int(cmd[i, CMD_SENSE]) & SENSE_CONC_BIT) == 0:
+        if (int(wp.sense_mask) & int(cmd[i, CMD_SENSE]) & SENSE_BIT_CONCENTRATION) == 0:
             for k in range(N_SECTORS):
                 obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
         else:
