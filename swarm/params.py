@@ -35,9 +35,9 @@ class WorldParams(NamedTuple):
     sector_half: float      # rad, half-width of a sensor sector [default]
     r_puck: float           # m [seed]
     gripper_offset: float   # m, centre to gripper point: R + r_puck [default]
-    scoop_radius: float     # m, tolerance * r_puck [seed/default]
+    scoop_half: float       # m, half the U's opening less r_puck: |y| the mouth takes
     ahead_reach: float      # m beyond the gripper point [default]
-    ahead_cos: float        # cos of the puck-ahead half-angle [default]
+    ahead_tan: float        # tan of the puck-ahead half-angle, seen from the centre [default]
     cluster_dist: float     # m, max centre distance within a cluster: 2 r + gap [seed]
     stack_dist: float       # m, centre distance below which a dropped puck stacks: 2 r
     gripper_mode: float     # MODE_TSANKOVA or MODE_BECKERS
@@ -54,12 +54,24 @@ class WorldParams(NamedTuple):
 
 
 def gripper_offset(robot_radius: float, r_puck: float) -> float:
-    """Distance from a robot's centre to its gripper point, R + r_puck (SPEC §1)."""
+    """Distance from a robot's centre to its gripper point, R + r_puck (docs/models.md)."""
     return robot_radius + r_puck
 
 
+def scoop_width(s: Scenario) -> float:
+    """The U's opening (m): ``gripper.scoop_width``, or from ``gripper.scoop_tolerance``
+    (a centre within tolerance * r of the axis: 2 r (1 + tolerance)), or the mode's
+    default: 3 r (Tsankova, a centre within 0.5 r) or the robot's diameter (Beckers)."""
+    g, r = s.gripper, s.pucks.radius
+    if g.scoop_width is not None:
+        return float(g.scoop_width)
+    if g.scoop_tolerance is not None:
+        return 2.0 * r * (1.0 + g.scoop_tolerance)
+    return 2.0 * s.robots.radius if g.mode == "beckers" else 3.0 * r
+
+
 def cluster_distance(r_puck: float, gap_diameters: float) -> float:
-    """Max centre distance of two pucks in one cluster: 2 r + gap (SPEC §1: 0.06 m)."""
+    """Max centre distance of two pucks in one cluster: 2 r + gap (0.06 m in the canonical task)."""
     return 2.0 * r_puck + gap_diameters * 2.0 * r_puck
 
 
@@ -90,9 +102,9 @@ def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParam
         sector_half=math.radians(s.sensors.sector_width_deg) / 2.0,
         r_puck=float(r),
         gripper_offset=gripper_offset(R, r),
-        scoop_radius=float(s.gripper.scoop_tolerance * r),
+        scoop_half=0.5 * scoop_width(s) - float(r),
         ahead_reach=float(s.gripper.ahead_reach * 2.0 * r),
-        ahead_cos=math.cos(math.radians(s.gripper.ahead_angle_deg)),
+        ahead_tan=math.tan(math.radians(s.gripper.ahead_angle_deg)),
         cluster_dist=cluster_distance(r, s.clusters.gap_diameters),
         stack_dist=2.0 * r,
         gripper_mode=MODE_BECKERS if beckers else MODE_TSANKOVA,

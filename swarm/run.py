@@ -3,7 +3,7 @@
 ``run(scenario, controller, seed)`` builds the world, hands the compiled
 pipeline of ``swarm.step`` chunks of ``record_steps`` steps, and between
 chunks labels the clusters, stores a record and checks the end condition:
-the first record with all pucks in one cluster and none held (SPEC §1; in
+the first record with all pucks in one cluster and none held (docs/models.md; in
 Beckers mode the scoop pushes its pucks along the floor, so they count in the
 clusters where they lie and need not be released first), a
 reached goal (navigation), or the time limit (censored).
@@ -32,7 +32,7 @@ from controllers.api import (
 )
 from swarm.kernels.clusters import label_clusters
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
-from swarm.kernels.grip import N_EVENTS, grip_all
+from swarm.kernels.grip import EVENT_NAMES, N_EVENTS, grip_all
 from swarm.kernels.sense import sector_boundaries, sector_geometry, sense_all
 from swarm.params import MODE_BECKERS, WorldParams, steps_per, world_params
 from swarm.record import RecordBuffer, RunResult
@@ -121,6 +121,7 @@ class World:
             sector_geom=sector_geometry(SECTOR_CENTRES, wp.sector_half),
             sector_edges=edges, sector_lookup=lookup, ws=np.zeros((5, 6)),
             cand=np.zeros(n, np.int64), near=np.zeros(max(p, 1), np.int32),
+            settle=np.zeros(max(p, 1), np.int32),
             conc_dirs=np.zeros((len(edges), 3)),
             conc_spans=np.zeros((len(edges), 2), np.int64),
             events=np.zeros(N_EVENTS, np.int64),
@@ -151,7 +152,8 @@ class World:
         build_robot_grid(self.robots, self.rgrid, self.mask_ones)
         track_all(self.wp, self.robots, sc.cmd)
         move_all(self.wp, self.robots, self.obst, self.rgrid, sc.cand, sc.events, sc.status)
-        grip_all(self.wp, self.robots, self.pucks, self.pgrid, sc.cmd, sc.events, sc.near)
+        grip_all(self.wp, self.robots, self.pucks, self.obst, self.pgrid, sc.cmd, sc.events,
+                 sc.near, sc.settle)
         if self.pgrid.shape[2] != 0:
             self.rebuild_puck_grid()
 
@@ -259,7 +261,6 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
         goal_time_s=step * wp.dt if goal_reached else math.nan,
         path_length=world.robots.path_length.copy(),
         min_clearance=world.robots.min_clearance.copy(),
-        events=dict(zip(("pickups", "drops", "clipped_moves", "releases"),
-                        (int(e) for e in world.scratch.events), strict=True),
+        events=dict(zip(EVENT_NAMES, (int(e) for e in world.scratch.events), strict=True),
                     puck_grid_growths=world.grid_growths),
         records=buf.freeze(), wall_time_s=time.perf_counter() - t0, versions=versions())

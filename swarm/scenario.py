@@ -1,4 +1,4 @@
-"""Scenarios: every SPEC §1 parameter, validated, loaded from TOML.
+"""Scenarios: every world parameter (docs/models.md), validated, loaded from TOML.
 
 A ``Scenario`` is a frozen pydantic model with one section per concern. It is
 the Python-side description of a world; ``swarm.params.world_params`` turns it
@@ -83,9 +83,15 @@ class Sensors(_Section):
 
 class Gripper(_Section):
     mode: Literal["tsankova", "beckers"] = Field("tsankova", description="[seed] / [lit]")
-    scoop_tolerance: float = Field(0.5, gt=0, le=1.0,
-                                   description="fraction of r_puck; the puck fits the U [seed]")
-    ahead_angle_deg: float = Field(30.0, gt=0, le=90.0,
+    scoop_width: float | None = Field(
+        None, gt=0, description="m, the U's opening; a puck is caught when it fits wholly, "
+        "its centre within scoop_width / 2 - r of the axis; from one puck diameter to the "
+        "robot's diameter; none = the mode's default: 3 r (tsankova: a centre within 0.5 r "
+        "[seed]) or the robot's diameter (beckers [lit])")
+    scoop_tolerance: float | None = Field(
+        None, ge=0, description="older form of scoop_width, in puck radii off the axis "
+        "(scoop_width = 2 r (1 + tolerance)); give one of the two")
+    ahead_angle_deg: float = Field(30.0, gt=0, lt=90.0,
                                    description="deg, puck-ahead cone [default]")
     ahead_reach: float = Field(1.0, gt=0, description="puck diameters beyond the gripper [default]")
     beckers_threshold: int = Field(3, ge=2, description="pucks that trigger release [lit]")
@@ -137,7 +143,7 @@ class Engine(_Section):
 
 
 class Scenario(_Section):
-    """A whole world. Defaults are SPEC §1's canonical task."""
+    """A whole world. Defaults are the canonical task."""
 
     name: str = "canonical"
     arena: Arena = Arena()
@@ -168,6 +174,22 @@ class Scenario(_Section):
                 i = int(bad[0])
                 raise ValueError(f"pucks: puck {i} at ({x[i]:.4g}, {y[i]:.4g}) lies outside the "
                                  f"arena (centres must be within [{r}, {w - r}] x [{r}, {h - r}])")
+        g = self.gripper
+        if g.scoop_width is not None and g.scoop_tolerance is not None:
+            raise ValueError("gripper: give scoop_width or scoop_tolerance, not both "
+                             "(scoop_width = 2 r (1 + scoop_tolerance))")
+        width = g.scoop_width if g.scoop_width is not None else (
+            2 * r * (1 + g.scoop_tolerance) if g.scoop_tolerance is not None else None)
+        if width is not None and not 2 * r <= width <= 2 * R:
+            name = "scoop_width" if g.scoop_width is not None else "scoop_tolerance"
+            raise ValueError(f"gripper.{name}: an opening of {width:.4g} m must lie between "
+                             f"one puck diameter ({2 * r:.4g} m) and the robot's diameter "
+                             f"({2 * R:.4g} m)" + ("" if name == "scoop_width" else
+                                                   f"; tolerance in [0, {R / r - 1:.4g}]"))
+        if self.robots.omega_max * self.time.dt >= math.pi:
+            raise ValueError(f"robots.omega_max: {self.robots.omega_max} rad/s x time.dt "
+                             f"{self.time.dt} s must be < pi (a step turns less than half "
+                             "a turn)")
         if self.robots.start_poses is not None:
             if len(self.robots.start_poses) != self.robots.count:
                 raise ValueError(f"robots.start_poses: {len(self.robots.start_poses)} poses "
@@ -179,7 +201,7 @@ class Scenario(_Section):
 
 
 def grid_spacing(s: Scenario) -> float:
-    """Spacing of the grid layout: explicit, or side / (cols + 1) (SPEC: side/8 for 7x7)."""
+    """Spacing of the grid layout: explicit, or side / (cols + 1) (side/8 for 7x7)."""
     if s.pucks.grid_spacing is not None:
         return s.pucks.grid_spacing
     return min(s.arena.width / (s.pucks.grid_cols + 1), s.arena.height / (s.pucks.grid_rows + 1))
@@ -316,7 +338,7 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] | None = 
 
 
 def canonical_scenario() -> Scenario:
-    """SPEC §1's canonical task: 1.5 m arena, 2 robots, 49 pucks on a 7x7 grid."""
+    """The canonical task: 1.5 m arena, 2 robots, 49 pucks on a 7x7 grid."""
     return Scenario()
 
 

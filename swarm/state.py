@@ -35,6 +35,11 @@ class Robots(NamedTuple):
     ref_valid: np.ndarray     # (n,) int64                       owner: track
     path_length: np.ndarray   # (n,) m travelled                 owner: move
     min_clearance: np.ndarray  # (n,) m to walls/obstacles        owner: move
+    # the last move, for the swept gripper and puck-ahead tests: its start pose and the
+    # time it translated along its arc (dt, or less when clipped; 0 before the first)
+    start_xy: np.ndarray      # (n, 2) m                         owner: move
+    start_cs: np.ndarray      # (n, 2) cos, sin of the start heading owner: move
+    move_time: np.ndarray     # (n,) s                           owner: move
 
 
 class Pucks(NamedTuple):
@@ -57,7 +62,7 @@ def make_obstacles(s: Scenario) -> Obstacles:
 
 
 def _start_poses(s: Scenario, wp: WorldParams, obst: Obstacles, seed: int) -> np.ndarray:
-    """Random non-overlapping start poses (SPEC §1), or the scenario's own."""
+    """Random non-overlapping start poses (docs/models.md), or the scenario's own."""
     n = s.robots.count
     poses = np.zeros((n, 3))
     R = wp.robot_radius
@@ -147,5 +152,9 @@ def initial_state(s: Scenario, wp: WorldParams, seed: int) -> tuple[Robots, Puck
         held=np.full((n, cap), -1, np.int64), blocked=np.zeros(n, np.int64),
         grip_event=np.zeros(n, np.int64), ref_xy=np.array(poses[:, :2], order="C"),
         ref_theta=np.zeros(n), ref_cs=np.zeros((n, 2)), ref_valid=np.zeros(n, np.int64),
-        path_length=np.zeros(n), min_clearance=np.full(n, np.inf))
+        path_length=np.zeros(n), min_clearance=np.full(n, np.inf),
+        start_xy=np.array(poses[:, :2], order="C"),
+        start_cs=np.ascontiguousarray(np.stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])],
+                                               axis=1)),
+        move_time=np.zeros(n))
     return robots, pucks, obst

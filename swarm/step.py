@@ -100,6 +100,7 @@ class Scratch(NamedTuple):
     ws: np.ndarray           # (5, 6) sector vectors of the current robot
     cand: np.ndarray         # (n,) int64 candidate robots of a move
     near: np.ndarray         # (p,) int32 candidate pucks of a query
+    settle: np.ndarray       # (p,) int32 pucks waiting to settle (grip)
     conc_dirs: np.ndarray    # (B, 3) sector edges in the world frame (concentration)
     conc_spans: np.ndarray   # (B, 2) int64 cell columns those edges cross in a row
     events: np.ndarray       # (N_EVENTS,) int64 cumulative counters
@@ -182,7 +183,8 @@ def track_all(wp, robots, cmd):
 
 @njit(cache=True, _nrt=False)
 def move_all(wp, robots, obst, rgrid, cand, events, status):
-    """The 'move' stage: exact arcs, clipped before any overlap; path statistics."""
+    """The 'move' stage: exact arcs, clipped before any overlap; path statistics and the
+    start pose and translating time of each move (for the swept gripper)."""
     R = wp.robot_radius
     reach = 2.0 * R + 2.0 * wp.v_max * wp.dt
     xy = robots.xy
@@ -193,6 +195,9 @@ def move_all(wp, robots, obst, rgrid, cand, events, status):
     rblocked = robots.blocked
     path_length = robots.path_length
     min_clearance = robots.min_clearance
+    start_xy = robots.start_xy
+    start_cs = robots.start_cs
+    move_time = robots.move_time
     circles = obst.circles
     rects = obst.rects
     start = rgrid.start
@@ -214,6 +219,11 @@ def move_all(wp, robots, obst, rgrid, cand, events, status):
         x1, y1, th1, frac = clip_move(i, x, y, theta[i], cs[i, 0], cs[i, 1], rv[i], romega[i],
                                       wp.dt, R, wp.width, wp.height, circles, rects, xy, cand,
                                       n_cand)
+        start_xy[i, 0] = x
+        start_xy[i, 1] = y
+        start_cs[i, 0] = cs[i, 0]
+        start_cs[i, 1] = cs[i, 1]
+        move_time[i] = frac * wp.dt
         blocked = 1 if frac < 1.0 else 0
         rblocked[i] = blocked
         events[EVENT_CLIPPED] += blocked
@@ -268,7 +278,8 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
                 return done
         track_all(wp, robots, cmd)
         move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
-        grip_all(wp, robots, pucks, pgrid, cmd, scratch.events, scratch.near)
+        grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
+                 scratch.settle)
         done += 1
         if status[0] != STATUS_OK or pgrid.shape[2] != 0:
             return done  # a fault, a reached goal, or a full grid cell to be grown

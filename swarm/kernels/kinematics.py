@@ -1,4 +1,4 @@
-"""Unicycle motion: exact arc integration and the Kanayama tracking law (SPEC §1-2).
+"""Unicycle motion: exact arc integration and the Kanayama tracking law (docs/models.md).
 
 Perfect velocity tracking is assumed [seed]: the (v, omega) a controller or the
 tracker asks for, clipped to the robot's limits, is what the robot does during
@@ -41,6 +41,59 @@ def arc_displacement_cs(ct, st, v, omega, dt):
         s = math.sin(phi) / omega
         c = (1.0 - math.cos(phi)) / omega
     return v * (ct * s - st * c), v * (st * s + ct * c)
+
+
+# ---- a world point seen from a moving robot -----------------------------------------
+# During a move at (v, omega) a world-fixed point at robot-frame (x0, y0) at the start
+# turns by -omega t about the origin and shifts back by the arc's displacement. With
+# u = tan(omega t / 2) and sigma = 2 u / omega (sigma = t when omega = 0; monotone in t
+# for |omega t| < pi) its coordinates are rational in sigma, and the times at which it
+# meets a line are the roots of a quadratic: exact, with no 1/omega to blow up.
+
+SERIES_Z = 1e-4   # |omega t / 2| below which tan(z) / z is summed as a series
+
+
+@njit(cache=True, _nrt=False)
+def sigma_of_time(omega, t):
+    """sigma = 2 tan(omega t / 2) / omega (= t when omega = 0); valid for |omega t| < pi."""
+    z = 0.5 * omega * t
+    if abs(z) < SERIES_Z:
+        return t * (1.0 + z * z / 3.0)
+    return 2.0 * math.tan(z) / omega
+
+
+@njit(cache=True, _nrt=False)
+def path_point(x0, y0, v, omega, sigma):
+    """Robot-frame position, at parameter sigma, of a world point at (x0, y0) at the start."""
+    h = 0.5 * omega * sigma
+    h2 = h * h
+    den = 1.0 + h2
+    x = (x0 * (1.0 - h2) + y0 * omega * sigma - v * sigma) / den
+    y = (-x0 * omega * sigma + y0 * (1.0 - h2) + v * h * sigma) / den
+    return x, y
+
+
+@njit(cache=True, _nrt=False)
+def path_line_roots(x0, y0, v, omega, nx, ny, c):
+    """Parameters sigma at which the robot-frame path of (x0, y0) meets nx x + ny y = c.
+
+    Returns (k, s1, s2): k in {0, 1, 2} roots, in no particular order.
+    """
+    a2 = -(nx * x0 + ny * y0 + c) * omega * omega * 0.25 + ny * v * omega * 0.5
+    a1 = nx * (y0 * omega - v) - ny * x0 * omega
+    a0 = nx * x0 + ny * y0 - c
+    if a2 == 0.0:
+        if a1 == 0.0:
+            return 0, 0.0, 0.0
+        return 1, -a0 / a1, 0.0
+    disc = a1 * a1 - 4.0 * a2 * a0
+    if disc < 0.0:
+        return 0, 0.0, 0.0
+    sq = math.sqrt(disc)
+    q = -0.5 * (a1 + (sq if a1 >= 0.0 else -sq))
+    if q == 0.0:
+        return 1, 0.0, 0.0
+    return 2, q / a2, a0 / q
 
 
 @njit(cache=True, _nrt=False)

@@ -50,9 +50,10 @@ from swarm.kernels.conc import (
     concentration_counts_near,
 )
 from swarm.kernels.grid import cell_range, puck_grid_sort, pucks_around
-from swarm.kernels.kinematics import wrap_angle
+from swarm.kernels.kinematics import path_line_roots, path_point, sigma_of_time, wrap_angle
 
 N_SECTORS = 5
+ZONE_EPS = 1e-12   # m: a path point on an edge of the puck-ahead zone counts as inside
 
 
 def sector_geometry(centres_rad, half_rad):
@@ -179,16 +180,58 @@ def ir_bits(i, x, y, c, s, sector_geom, ws, reach, radius, width, height, circle
 
 
 @njit(cache=True, _nrt=False)
-def puck_ahead(x, y, c, s, wp, puck_xy, near, n_near):
+def in_ahead_zone(x, y, near_x, far_x, tan_a, eps):
+    """Robot-frame point (x, y) lies in the puck-ahead zone (widened by eps)."""
+    return near_x - eps <= x <= far_x + eps and abs(y) <= x * tan_a + eps
+
+
+@njit(cache=True, _nrt=False)
+def path_meets_ahead_zone(x0, y0, v, omega, sigma_end, near_x, far_x, tan_a):
+    """The robot-frame path of (x0, y0) over sigma in [0, sigma_end] meets the zone.
+
+    The zone is convex, so a path that meets it starts in it or crosses one of
+    its four edges: the lines x = near_x, x = far_x and y = +-x tan_a.
+    """
+    if in_ahead_zone(x0, y0, near_x, far_x, tan_a, 0.0):
+        return True
+    for e in range(4):
+        if e < 2:
+            k, s1, s2 = path_line_roots(x0, y0, v, omega, 1.0, 0.0, near_x if e == 0 else far_x)
+        else:
+            k, s1, s2 = path_line_roots(x0, y0, v, omega, tan_a, -1.0 if e == 2 else 1.0, 0.0)
+        for j in range(k):
+            sg = s1 if j == 0 else s2
+            if sg < 0.0 or sg > sigma_end:
+                continue
+            px, py = path_point(x0, y0, v, omega, sg)
+            if in_ahead_zone(px, py, near_x, far_x, tan_a, ZONE_EPS):
+                return True
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near):
     """(count, nearest) of the candidate pucks ``near[:n_near]`` that are ahead.
 
-    A puck is ahead when its centre is within ``ahead_cos`` of the heading and
-    at a distance from the robot centre in ``[R, gripper_offset + ahead_reach]``
-    (SPEC §1 'puck ahead'). The nearest is the smallest distance, ties to the
-    lowest index.
+    The zone, in the robot frame: from the gripper point to ``ahead_reach``
+    beyond it along the heading (``R + r <= x <= R + r + ahead_reach``) and
+    within the half-angle seen from the centre (``|y| <= x tan(angle)``). A
+    puck is ahead when it lies in the zone now or the zone passed over it during
+    the translating part of the last move (so the reading does not depend on
+    dt). The nearest is the closest to the centre now, ties to the lowest index.
     """
-    rmin = wp.robot_radius
-    rmax = wp.gripper_offset + wp.ahead_reach
+    near_x = wp.gripper_offset
+    far_x = wp.gripper_offset + wp.ahead_reach
+    tan_a = wp.ahead_tan
+    T = robots.move_time[i]
+    v = robots.v[i]
+    w = robots.omega[i]
+    sweep = T > 0.0 and (v != 0.0 or w != 0.0)
+    sx = robots.start_xy[i, 0]
+    sy = robots.start_xy[i, 1]
+    sc = robots.start_cs[i, 0]
+    ss = robots.start_cs[i, 1]
+    sigma_end = sigma_of_time(w, T) if sweep else 0.0
     count = 0
     best = -1
     best_d = math.inf
@@ -196,10 +239,23 @@ def puck_ahead(x, y, c, s, wp, puck_xy, near, n_near):
         p = near[a]
         dx = puck_xy[p, 0] - x
         dy = puck_xy[p, 1] - y
-        d = math.sqrt(dx * dx + dy * dy)
-        if d < rmin or d > rmax or (c * dx + s * dy) < wp.ahead_cos * d:
+        ahead = in_ahead_zone(c * dx + s * dy, -s * dx + c * dy, near_x, far_x, tan_a, 0.0)
+        if not ahead and sweep:
+            ex = puck_xy[p, 0] - sx
+            ey = puck_xy[p, 1] - sy
+            x0 = sc * ex + ss * ey
+            y0 = -ss * ex + sc * ey
+            x1, y1 = path_point(x0, y0, v, w, sigma_end)
+            # cheap rejection: the path's box, widened by half its L1 length (an arc of
+            # less than half a turn bulges less), misses the zone's box
+            pad = 0.5 * (abs(x1 - x0) + abs(y1 - y0))
+            if min(x0, x1) - pad <= far_x and max(x0, x1) + pad >= near_x and \
+                    min(y0, y1) - pad <= far_x * tan_a and max(y0, y1) + pad >= -far_x * tan_a:
+                ahead = path_meets_ahead_zone(x0, y0, v, w, sigma_end, near_x, far_x, tan_a)
+        if not ahead:
             continue
         count += 1
+        d = math.sqrt(dx * dx + dy * dy)
         if d < best_d or (d == best_d and p < best):
             best = p
             best_d = d
@@ -288,9 +344,12 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
             if total > 0.0:
                 for k in range(N_SECTORS):
                     obs[i, OBS_CONC + k] /= total
-        reach = wp.gripper_offset + wp.ahead_reach
+        # the zone's far corner, plus the distance the centre moved in the last move
+        far = wp.gripper_offset + wp.ahead_reach
+        reach = far * math.sqrt(1.0 + wp.ahead_tan * wp.ahead_tan) + \
+            abs(rv[i]) * robots.move_time[i]
         n_near = pucks_around(x, y, reach, holder, g_counts, g_items, g_shape, g_cell, near)
-        n_ahead, nearest = puck_ahead(x, y, c, s, wp, puck_xy, near, n_near)
+        n_ahead, nearest = puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near)
         obs[i, OBS_PUCK_AHEAD] = n_ahead
         if nearest >= 0:
             qx = puck_xy[nearest, 0]
