@@ -54,22 +54,19 @@ EVENT_DROPS_REFUSED = 4
 N_EVENTS = 5
 EVENT_NAMES = ("pickups", "drops", "clipped_moves", "releases", "drops_refused")
 
-LINE_EPS = 1e-12      # m: a puck this close to the mouth line at a move's start is on it
 
 
 @njit(cache=True, _nrt=False)
 def mouth_entry(x0, y0, v, omega, sigma_end, mouth_x, half):
-    """sigma in (0, sigma_end] at which (x0, y0) enters the mouth, or inf.
+    """sigma in [0, sigma_end] at which (x0, y0) enters the mouth, or inf.
 
     Entering: crossing x = mouth_x inwards (x decreasing) with |y| <= half.
     """
     best = math.inf
-    if abs(x0 - mouth_x) <= LINE_EPS:
-        return best
     k, s1, s2 = path_line_roots(x0, y0, v, omega, 1.0, 0.0, mouth_x)
     for j in range(k):
         s = s1 if j == 0 else s2
-        if s <= 0.0 or s > sigma_end or s >= best:
+        if s < 0.0 or s > sigma_end or s >= best:
             continue
         x, y = path_point(x0, y0, v, omega, s)
         if abs(y) <= half and -v + omega * y < 0.0:

@@ -1,4 +1,13 @@
+"""The gripper: swept scoop, forward only, opening width, put-downs, piles, Beckers' release.
+
+Expectations are computed by hand in the world frame (where the gripper point
+is at a given time of an arc), independently of the kernel's robot-frame roots.
+"""
+
+import math
+
 import numpy as np
+import pytest
 
 from controllers.api import (
     CMD_SIZE,
@@ -7,10 +16,12 @@ from controllers.api import (
     GRIP_PICK,
     MODE_VELOCITY,
 )
+from swarm.scenario import ScenarioError, build_scenario
 from tests.swarm.worlds import world
 
 R, r = 0.036, 0.015
 G = R + r  # gripper point ahead of the centre
+HALF = 0.5 * r  # canonical opening 3 r: a centre within 0.5 r of the axis fits
 
 
 def cmd(n=1, grip=GRIP_KEEP, v=0.0, w=0.0):
@@ -22,71 +33,207 @@ def cmd(n=1, grip=GRIP_KEEP, v=0.0, w=0.0):
     return c
 
 
-def test_a_puck_that_fits_the_gripper_is_scooped():
-    w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.4 * r, 0.5)])
-    w.act(cmd(grip=GRIP_PICK))
+def gripper_at(x0, y0, th0, v, w, t):
+    """World position of the gripper point after driving the arc (v, w) for t."""
+    if w == 0.0:
+        x, y = x0 + v * t * math.cos(th0), y0 + v * t * math.sin(th0)
+    else:
+        rho = v / w
+        x = x0 + rho * (math.sin(th0 + w * t) - math.sin(th0))
+        y = y0 - rho * (math.cos(th0 + w * t) - math.cos(th0))
+    th = th0 + w * t
+    return x + G * math.cos(th), y + G * math.sin(th), th
+
+
+def test_a_puck_between_two_step_end_points_is_scooped():
+    # a 3 cm step: the puck lies 1.5 cm past the start's gripper point, 1.5 cm short of
+    # the end's, so neither end pose has it within 0.5 r of the gripper point
+    w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.015, 0.5)], time={"dt": 0.3})
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
     assert w.robots.holding[0] == 1 and w.pucks.holder[0] == 0
-    # the held puck rides at the gripper point
-    assert np.allclose(w.pucks.xy[0], [0.5 + G, 0.5])
+    # the held puck rides at the end-of-step gripper point
+    assert np.allclose(w.pucks.xy[0], [0.5 + 0.03 + G, 0.5])
 
 
-def test_a_puck_only_partly_inside_is_passed_over_not_scooped_or_pushed():
-    start = (0.5 + G + 0.6 * r, 0.5)
-    w = world([(0.5, 0.5, 0.0)], [start])
-    w.act(cmd(grip=GRIP_PICK))
-    assert w.robots.holding[0] == 0 and w.pucks.holder[0] == -1
-    # drive over it for a while: it never moves and is never scooped from the side
-    for _ in range(30):
-        w.act(cmd(grip=GRIP_KEEP, v=0.1))
-    assert np.array_equal(w.pucks.xy[0], start)
+@pytest.mark.parametrize("offset, caught", [(HALF - 1e-4, True), (HALF + 1e-4, False),
+                                            (-(HALF - 1e-4), True), (-(HALF + 1e-4), False)])
+def test_a_puck_beside_a_straight_path_is_not_scooped(offset, caught):
+    w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.015, 0.5 + offset)], time={"dt": 0.3})
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
+    assert w.robots.holding[0] == int(caught)
+
+
+@pytest.mark.parametrize("side, caught", [(HALF - 1e-4, True), (HALF + 1e-4, False),
+                                          (-(HALF - 1e-4), True), (-(HALF + 1e-4), False)])
+def test_curved_sweep_catches_a_puck_where_the_mouth_passed(side, caught):
+    # arc of 0.5 rad (v 0.1 m/s, omega 1 rad/s, dt 0.5 s); the puck lies where the mouth
+    # was at t = 0.2 s, shifted sideways along the mouth by `side`
+    x0, y0, th0, v, om = 0.6, 0.5, 0.3, 0.1, 1.0
+    gx, gy, th = gripper_at(x0, y0, th0, v, om, 0.2)
+    p = (gx - side * math.sin(th), gy + side * math.cos(th))
+    w = world([(x0, y0, th0)], [p], time={"dt": 0.5})
+    w.act(cmd(grip=GRIP_PICK, v=v, w=om))
+    assert w.robots.holding[0] == int(caught)
+    # the end pose's gripper point is far from the puck: an end-of-step test would miss it
+    ex, ey, _ = gripper_at(x0, y0, th0, v, om, 0.5)
+    assert math.hypot(ex - p[0], ey - p[1]) > 2 * HALF
+
+
+def test_the_first_puck_met_is_taken_not_the_lowest_index():
+    pucks = [(0.5 + G + 0.02, 0.5), (0.5 + G + 0.005, 0.5 + 0.002)]
+    w = world([(0.5, 0.5, 0.0)], pucks, time={"dt": 0.3})
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
+    assert w.pucks.holder.tolist() == [-1, 0]
+
+
+def test_equal_entry_times_go_to_the_higher_level_then_the_lower_index():
+    # a robot-wide opening; two pucks side by side (not overlapping) enter together
+    pucks = [(0.5 + G + 0.01, 0.5 + 0.016), (0.5 + G + 0.01, 0.5 - 0.016)]
+    w = world([(0.5, 0.5, 0.0)], pucks, gripper={"scoop_width": 2 * R}, time={"dt": 0.3})
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
+    assert w.pucks.holder.tolist() == [0, -1]
+    w = world([(0.5, 0.5, 0.0)], pucks, gripper={"scoop_width": 2 * R}, time={"dt": 0.3})
+    w.pucks.level[1] = 1     # hand-set tie-break case (the rule, not a physical pile)
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
+    assert w.pucks.holder.tolist() == [-1, 0]
+
+
+def test_no_scoop_while_reversing_or_standing_in_either_mode():
+    for gripper in ({}, {"mode": "beckers"}):
+        # a puck just inside the mouth: reversing carries it out, it is not caught
+        w = world([(0.5, 0.5, 0.0)], [(0.5 + G - 0.002, 0.5)], gripper=gripper)
+        for _ in range(5):
+            w.act(cmd(grip=GRIP_PICK, v=-0.1))
+        assert w.robots.holding[0] == 0
+        # a puck ahead while standing still or turning on the spot: not caught
+        w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.001, 0.5)], gripper=gripper)
+        w.act(cmd(grip=GRIP_PICK))
+        w.act(cmd(grip=GRIP_PICK, w=0.5))
+        assert w.robots.holding[0] == 0
+        # the same puck driving forward: caught
+        w.act(cmd(grip=GRIP_PICK, v=0.1))
+        assert w.robots.holding[0] == 1, gripper
 
 
 def test_no_scoop_without_a_pick_command_and_capacity_of_one():
-    w = world([(0.5, 0.5, 0.0)], [(0.5 + G, 0.5), (0.5 + G + 0.1 * r, 0.5)])
-    w.act(cmd(grip=GRIP_KEEP))
+    w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.003, 0.5), (0.5 + G + 0.006, 0.5 + 0.001)])
+    w.act(cmd(grip=GRIP_KEEP, v=0.01))        # 1 mm: reaches neither
+    w.act(cmd(grip=GRIP_KEEP, v=0.03))        # passes over the first without a command
     assert w.robots.holding[0] == 0
-    w.act(cmd(grip=GRIP_PICK))
-    w.act(cmd(grip=GRIP_PICK))
-    assert w.robots.holding[0] == 1 and (w.pucks.holder == 0).sum() == 1
+    w.act(cmd(grip=GRIP_PICK, v=0.1))         # meets the second: takes it
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
+    assert w.pucks.holder.tolist() == [-1, 0]
 
 
-def test_put_down_on_another_puck_stacks_it():
-    w = world([(0.5, 0.5, 0.0)], [(0.5 + G, 0.5), (0.5 + G + 0.5 * r, 0.5)])
-    w.act(cmd(grip=GRIP_PICK))      # takes the nearer, puck 0
+def test_a_covered_puck_is_passed_over():
+    # puck 1 is put down overlapping puck 0 (level 1); robot 0 then drives through puck 0
+    # but puck 1 lies beside its mouth: puck 0 is covered, nothing is taken
+    b = (0.5 + G + 0.005, 0.5)
+    robots = [(0.5, 0.5, 0.0), (b[0], 0.5 + 0.03 + G, -math.pi / 2)]
+    w = world(robots, [b, (b[0], 0.5 + 0.025)])
+    step = np.vstack([cmd(), cmd(grip=GRIP_PICK, v=0.1)])
+    w.act(step)                                # robot 1 takes puck 1 (1 cm step)
+    assert w.pucks.holder.tolist() == [-1, 1]
+    w.act(np.vstack([cmd(), cmd(grip=GRIP_DROP)]))
+    assert w.pucks.level.tolist() == [0, 1]
+    w.act(np.vstack([cmd(grip=GRIP_PICK, v=0.1), cmd()]))
+    assert w.robots.holding.tolist() == [0, 0]
+
+
+def test_put_down_on_another_puck_stacks_it_and_only_the_top_can_be_taken():
+    w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.005, 0.5), (0.5 + G + 0.025, 0.5)])
+    w.act(cmd(grip=GRIP_PICK, v=0.1))      # takes puck 0 (1 cm step)
     assert w.pucks.holder.tolist() == [0, -1]
-    w.act(cmd(grip=GRIP_DROP))      # put down overlapping puck 1 -> one level up
-    assert w.pucks.holder.tolist() == [-1, -1]
-    assert w.pucks.level.tolist() == [1, 0]
-    # the top of the stack is what the next scoop takes
-    w.act(cmd(grip=GRIP_PICK))
+    w.act(cmd(grip=GRIP_DROP))             # gripper 1.5 cm from puck 1: overlaps, level 1
+    assert w.pucks.level.tolist() == [1, 0] and w.pucks.holder.tolist() == [-1, -1]
+    w.act(cmd(v=-0.1))
+    w.act(cmd(v=-0.1))
+    for _ in range(4):                     # drive back in: the top puck is met first
+        w.act(cmd(grip=GRIP_PICK, v=0.1))
     assert w.pucks.holder.tolist() == [0, -1]
 
 
 def test_put_down_on_empty_floor_is_level_zero():
-    w = world([(0.5, 0.5, 0.0)], [(0.5 + G, 0.5)])
-    w.act(cmd(grip=GRIP_PICK))
-    w.act(cmd(v=0.1))
-    for _ in range(9):
+    w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.005, 0.5)])
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
+    for _ in range(10):
         w.act(cmd(v=0.1))
     w.act(cmd(grip=GRIP_DROP))
     assert w.pucks.level[0] == 0 and w.pucks.holder[0] == -1
-    assert w.pucks.xy[0, 0] > 0.5 + G + 0.09
+    assert w.pucks.xy[0, 0] == pytest.approx(0.5 + 0.11 + G)
 
 
-def test_beckers_mode_holds_two_and_releases_all_at_the_third():
-    pucks = [(0.5 + G, 0.5), (0.5 + G + 0.02, 0.5), (0.5 + G + 0.04, 0.5)]
+def test_a_put_down_through_a_wall_or_an_obstacle_is_refused():
+    # facing the east wall, 1 cm of clearance: the gripper point is r - 1 cm from the wall
+    x = 1.5 - R - 0.01
+    w = world([(x - 0.05, 0.5, 0.0)], [(x - 0.05 + G + 0.005, 0.5)])
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
+    for _ in range(4):
+        w.act(cmd(v=0.1))
+    assert w.robots.holding[0] == 1 and w.robots.xy[0, 0] == pytest.approx(x)
+    w.act(cmd(grip=GRIP_DROP))             # the disc would reach 2 cm past the wall
+    assert w.robots.holding[0] == 1 and w.pucks.holder[0] == 0
+    assert w.scratch.events[4] == 1        # drops refused
+    for _ in range(3):                     # 3 cm back: the disc fits, the drop goes
+        w.act(cmd(v=-0.1))
+    w.act(cmd(grip=GRIP_DROP))
+    assert w.robots.holding[0] == 0 and w.pucks.xy[0, 0] <= 1.5 - r
+    # a circular obstacle just beyond the gripper point
+    obst = [{"kind": "circle", "x": 0.5 + G + r + 0.05, "y": 0.5, "radius": 0.0505}]
+    w = world([(0.5, 0.5, 0.0)], [(0.5 + G - 0.005, 0.5)], obstacles=obst)
+    w.act(cmd(v=-0.1))
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
+    assert w.robots.holding[0] == 1
+    w.act(cmd(grip=GRIP_DROP))
+    assert w.robots.holding[0] == 1 and w.scratch.events[4] == 1
+
+
+def test_beckers_mode_holds_two_and_releases_all_on_the_third():
+    pucks = [(0.5 + G + 0.005, 0.5), (0.5 + G + 0.025, 0.5), (0.5 + G + 0.045, 0.5)]
     w = world([(0.5, 0.5, 0.0)], pucks, gripper={"mode": "beckers", "beckers_threshold": 3})
-    w.act(cmd())                          # no command needed: the scoop collects
+    w.act(cmd(v=0.1))                    # no command needed: the scoop collects
     assert w.robots.holding[0] == 1
     for _ in range(2):
         w.act(cmd(v=0.1))
-    assert w.robots.holding[0] == 2       # second puck entered
+    assert w.robots.holding[0] == 2      # the second puck entered
     for _ in range(2):
         w.act(cmd(v=0.1))
-    # the third would enter: all are left in a pile and the event is raised
+    # the third would enter: all are left on top of it, where it lies, and the event raised
     assert w.robots.holding[0] == 0 and w.robots.grip_event[0] == 1
     assert (w.pucks.holder == -1).all()
-    assert sorted(w.pucks.level.tolist()) == [0, 1, 2]
+    assert np.allclose(w.pucks.xy, pucks[2])
+    assert w.pucks.level.tolist() == [1, 2, 0]
+
+
+def test_beckers_scoop_takes_several_pucks_in_one_long_step():
+    pucks = [(0.5 + G + 0.005, 0.5), (0.5 + G + 0.04, 0.5 + 0.01)]
+    w = world([(0.5, 0.5, 0.0)], pucks, gripper={"mode": "beckers"}, time={"dt": 0.5})
+    w.act(cmd(v=0.1))                    # 5 cm: both enter, one after the other
+    assert w.robots.holding[0] == 2 and w.scratch.events[0] == 2
+
+
+def test_beckers_default_opening_is_the_robots_width():
+    side = R - r - 1e-4                  # just inside the robot-wide mouth
+    w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.005, 0.5 + side)], gripper={"mode": "beckers"})
+    w.act(cmd(v=0.1))
+    assert w.robots.holding[0] == 1
+    w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.005, 0.5 + side)])
+    w.act(cmd(grip=GRIP_PICK, v=0.1))
+    assert w.robots.holding[0] == 0      # the canonical U is narrow
+
+
+def test_scoop_width_is_validated_against_puck_and_robot():
+    with pytest.raises(ScenarioError, match=r"gripper\.scoop_width.*0\.03 m.*0\.072 m"):
+        build_scenario({"gripper": {"scoop_width": 0.02}})
+    with pytest.raises(ScenarioError, match=r"gripper\.scoop_width"):
+        build_scenario({"gripper": {"scoop_width": 0.08}})
+    with pytest.raises(ScenarioError, match="not both"):
+        build_scenario({"gripper": {"scoop_width": 0.05, "scoop_tolerance": 0.5}})
+    # the older tolerance form maps onto the opening: a centre within t r of the axis
+    from swarm.params import world_params
+    wp = world_params(build_scenario({"gripper": {"scoop_tolerance": 1.0}}))
+    assert wp.scoop_half == pytest.approx(r)
+    assert world_params(build_scenario({})).scoop_half == pytest.approx(0.5 * r)
 
 
 def test_in_beckers_mode_pushed_pucks_count_in_the_clusters_where_they_lie():
