@@ -256,3 +256,49 @@ def test_in_beckers_mode_pushed_pucks_count_in_the_clusters_where_they_lie():
     assert res.records.n_clusters[0] == 2
     assert not res.censored and res.records.n_held[-1] == 2   # ended while pushing
     assert res.records.n_clusters[-1] == 1 and res.foraging_time_s == 1.0
+
+
+def _remove_and_settle(w, q):
+    """Take puck q off the floor as a pick-up does, then let the pile settle."""
+    from swarm.kernels.grid import puck_grid_remove
+    from swarm.kernels.grip import settle
+
+    g = w.pgrid
+    x, y, level = w.pucks.xy[q, 0], w.pucks.xy[q, 1], w.pucks.level[q]
+    puck_grid_remove(g.counts, g.items, g.slot, g.shape, g.row_prefix, q)
+    w.pucks.holder[q] = 0
+    settle(x, y, level, w.wp, w.pucks, g, w.scratch.near, w.scratch.settle)
+
+
+def test_pucks_above_a_removed_one_settle_cascading_upwards():
+    # C (0) <- B (1) <- A (2) <- E (3): each overlaps only its neighbours (2.5 cm apart)
+    x = [0.5, 0.525, 0.55, 0.575]
+    w = world([(0.2, 0.2, 0.0)], [(x[2], 0.5), (x[1], 0.5), (x[0], 0.5), (x[3], 0.5)])
+    w.pucks.level[:] = [2, 1, 0, 3]
+    _remove_and_settle(w, 2)                  # C taken: B falls to the floor, A onto B...
+    assert w.pucks.level.tolist() == [1, 0, 0, 2]
+
+
+def test_a_puck_still_resting_on_another_does_not_fall():
+    # B (1) overlaps C (0) and D (0); A (2) rests on B. Removing C leaves B on D.
+    w = world([(0.2, 0.2, 0.0)], [(0.5, 0.5), (0.5, 0.52), (0.5, 0.54), (0.51, 0.5)])
+    w.pucks.level[:] = [0, 1, 2, 0]          # C = 0, B = 1, A = 2, D = 3 (0)
+    _remove_and_settle(w, 0)
+    assert w.pucks.level.tolist() == [0, 1, 2, 0]
+    _remove_and_settle(w, 3)                  # now D too: B and A come down one each
+    assert w.pucks.level.tolist()[1:3] == [0, 1]
+
+
+def test_settling_does_not_depend_on_grid_order():
+    # P3 rests on P0 and P1, which also carries P2; P4 rests on P3. Taking P0: P1 falls
+    # to 0, P2 onto P1 (1), and P3 now rests on P2 (1 + 1 = 2): it and P4 stay. A grid
+    # whose cells overflow (capacity 1: every query scans all pucks) gives the same
+    pts = [(0.5, 0.5), (0.52, 0.5), (0.54, 0.5), (0.52, 0.52), (0.53, 0.535)]
+    levels = [0, 1, 2, 2, 3]
+    out = []
+    for capacity in (1, 8):
+        w = world([(0.2, 0.2, 0.0)], pts, engine={"puck_cell_capacity": capacity})
+        w.pucks.level[:] = levels
+        _remove_and_settle(w, 0)
+        out.append(w.pucks.level.tolist())
+    assert out[0] == out[1] == [0, 0, 1, 2, 3]
