@@ -1,7 +1,7 @@
 """The engine's step written in plain NumPy: the baseline of the scale benchmark.
 
 This is what a careful NumPy programmer would write for the same model
-(SPEC §1, the stage order of ``swarm.step``): every stage is vectorised over
+(docs/models.md, the stage order of ``swarm.step``): every stage is vectorised over
 robots and pucks with whole-array operations, and only the parts whose result
 depends on index order (robots that may touch each other while moving, robots
 that scoop or put down a puck) fall back to a Python loop over just those
@@ -17,7 +17,9 @@ Stages, per step::
     track  Kanayama law (MODE_HEADING) or (v, omega) as given, clipped
     move   exact arc; clipped by bisection before any overlap with a wall or
            a robot (robots in index order against the others' current poses)
-    grip   scoop / put down with stacking / Beckers release; held pucks follow
+    grip   swept scoop (forward only, first puck to enter the mouth, covered pucks
+           stay), put down with stacking (refused through a wall), settling piles,
+           Beckers release on the triggering puck; held pucks follow
 
 Scope: walls and robots only (static obstacles raise ``NotImplementedError``).
 The floating-point formulas are the engine's, term for term, so observations
@@ -76,7 +78,6 @@ from controllers.api import (
     SENSE_BIT_CONCENTRATION,
     params_to_array,
 )
-from swarm.kernels.sense import sector_boundaries, sector_geometry
 from swarm.params import MODE_BECKERS, world_params
 from swarm.scenario import Scenario
 from swarm.state import initial_state
@@ -87,7 +88,85 @@ OVERLAP_EPS = 1e-12    # m, contact allowed, interpenetration not (as the engine
 BLOCK_ELEMENTS = 1 << 21  # robot x puck (or robot x robot) elements per block: ~16 MB float64
 _TOL = 1.0 + 1e-9      # command range tolerance, as swarm.step
 
-EVENT_NAMES = ("pickups", "drops", "clipped_moves", "releases")
+EVENT_NAMES = ("pickups", "drops", "clipped_moves", "releases", "drops_refused")
+SERIES_Z = 1e-4        # |omega t / 2| below which tan(z) / z is a series (as the engine)
+ZONE_EPS = 1e-12       # m, a path point on a puck-ahead zone edge counts (as the engine)
+
+
+# ---- sector tables (the baseline's own, from the sector centres and half-width) ------
+
+def sector_geometry(centres_rad: tuple[float, ...], half_rad: float) -> np.ndarray:
+    """(5, 6): cos/sin of each sector's clockwise edge, counter-clockwise edge, mid."""
+    rows = []
+    for c in centres_rad:
+        lo, hi = c - half_rad, c + half_rad
+        rows.append((math.cos(lo), math.sin(lo), math.cos(hi), math.sin(hi), math.cos(c),
+                     math.sin(c)))
+    return np.array(rows, np.float64)
+
+
+def sector_boundaries(centres_rad: tuple[float, ...], half_rad: float
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct edges (B, 2), clockwise first, and lookup (B + 1,): a direction strictly
+    counter-clockwise of m edges lies in sector lookup[m] (-1: none); a direction on a
+    shared edge belongs to the clockwise sector."""
+    angles = sorted({round(c + d * half_rad, 12) for c in centres_rad for d in (-1.0, 1.0)})
+    edges = np.array([(math.cos(a), math.sin(a)) for a in angles], np.float64)
+    lookup = np.full(len(angles) + 1, -1, np.int64)
+    for k, c in enumerate(centres_rad):
+        lookup[angles.index(round(c - half_rad, 12)) + 1] = k
+    return edges, lookup
+
+
+# ---- a world point seen from a moving robot (the engine's rational form in sigma) ----
+
+def sigma_of_time(omega: float, t: float) -> float:
+    z = 0.5 * omega * t
+    if abs(z) < SERIES_Z:
+        return t * (1.0 + z * z / 3.0)
+    return 2.0 * math.tan(z) / omega
+
+
+def path_point(x0: float, y0: float, v: float, omega: float, sigma: float
+               ) -> tuple[float, float]:
+    h = 0.5 * omega * sigma
+    h2 = h * h
+    den = 1.0 + h2
+    return ((x0 * (1.0 - h2) + y0 * omega * sigma - v * sigma) / den,
+            (-x0 * omega * sigma + y0 * (1.0 - h2) + v * h * sigma) / den)
+
+
+def path_line_roots(x0: float, y0: float, v: float, omega: float, nx: float, ny: float,
+                    c: float) -> list[float]:
+    """sigma at which the path of robot-frame (x0, y0) meets nx x + ny y = c."""
+    a2 = -(nx * x0 + ny * y0 + c) * omega * omega * 0.25 + ny * v * omega * 0.5
+    a1 = nx * (y0 * omega - v) - ny * x0 * omega
+    a0 = nx * x0 + ny * y0 - c
+    if a2 == 0.0:
+        return [] if a1 == 0.0 else [-a0 / a1]
+    disc = a1 * a1 - 4.0 * a2 * a0
+    if disc < 0.0:
+        return []
+    sq = math.sqrt(disc)
+    q = -0.5 * (a1 + (sq if a1 >= 0.0 else -sq))
+    return [0.0] if q == 0.0 else [q / a2, a0 / q]
+
+
+def in_zone(x: float, y: float, near_x: float, far_x: float, tan_a: float, eps: float) -> bool:
+    return near_x - eps <= x <= far_x + eps and abs(y) <= x * tan_a + eps
+
+
+def path_meets_zone(x0: float, y0: float, v: float, omega: float, sigma_end: float,
+                    near_x: float, far_x: float, tan_a: float) -> bool:
+    if in_zone(x0, y0, near_x, far_x, tan_a, 0.0):
+        return True
+    lines = ((1.0, 0.0, near_x), (1.0, 0.0, far_x), (tan_a, -1.0, 0.0), (tan_a, 1.0, 0.0))
+    for nx, ny, c in lines:
+        for sg in path_line_roots(x0, y0, v, omega, nx, ny, c):
+            if 0.0 <= sg <= sigma_end and in_zone(*path_point(x0, y0, v, omega, sg), near_x,
+                                                  far_x, tan_a, ZONE_EPS):
+                return True
+    return False
 
 
 # ---- elementwise geometry (the engine's formulas, vectorised) -----------------
@@ -207,6 +286,9 @@ class NumpyWorld:
         self.ref_valid = np.zeros(len(self.theta), np.int64)
         self.path_length = np.zeros(len(self.theta))
         self.min_clearance = np.full(len(self.theta), np.inf)
+        self.start_xy = self.xy.copy()           # the last move: start pose, translating time
+        self.start_cs = self.cs.copy()
+        self.move_time = np.zeros(len(self.theta))
         self.puck_xy = np.array(pucks.xy, np.float64)   # C order: one row per puck
         self.puck_level = np.array(pucks.level, np.int64)
         self.puck_holder = np.array(pucks.holder, np.int64)
@@ -262,7 +344,7 @@ class NumpyWorld:
         return bits
 
     def _concentration(self, obs: np.ndarray) -> None:
-        """Floor pucks per sector, whole arena, normalised (SPEC §1)."""
+        """Floor pucks per sector, whole arena, normalised (docs/models.md)."""
         n = self.n_robots
         x = self.xy[:, 0]
         y = self.xy[:, 1]
@@ -301,11 +383,17 @@ class NumpyWorld:
                                                              counts / total[:, None], counts)
 
     def _ahead(self, obs: np.ndarray) -> None:
-        """Puck-ahead count and the cluster size around the nearest puck ahead."""
+        """Puck-ahead count and the cluster size around the nearest puck ahead.
+
+        The zone (robot frame): ``R + r <= x <= R + r + ahead_reach``,
+        ``|y| <= x tan(angle)``; a puck is ahead when it lies in it now or the
+        zone passed over it during the translating part of the last move.
+        """
         wp = self.wp
         n = self.n_robots
-        rmin = wp.robot_radius
-        rmax = wp.gripper_offset + wp.ahead_reach
+        near_x = wp.gripper_offset
+        far_x = wp.gripper_offset + wp.ahead_reach
+        tan_a = wp.ahead_tan
         floor = np.flatnonzero(self.puck_holder < 0)
         px = self.puck_xy[floor, 0]
         py = self.puck_xy[floor, 1]
@@ -313,12 +401,44 @@ class NumpyWorld:
         nearest = np.full(n, -1, np.int64)
         x = self.xy[:, 0]
         y = self.xy[:, 1]
+        T = self.move_time
+        sweep = (T > 0.0) & ((self.v != 0.0) | (self.omega != 0.0))
+        sigma_end = np.array([sigma_of_time(float(w), float(tt)) if sw else 0.0
+                              for w, tt, sw in zip(self.omega, T, sweep, strict=True)])
         for rows in _blocks(n, px.size):
+            c = self.cs[rows, 0:1]
+            s = self.cs[rows, 1:2]
             dx = px[None, :] - x[rows, None]
             dy = py[None, :] - y[rows, None]
+            xr = c * dx + s * dy
+            yr = -s * dx + c * dy
+            ok = (near_x <= xr) & (xr <= far_x) & (np.abs(yr) <= xr * tan_a)
+            # the last move's path, for robots that moved: the engine's cheap box test,
+            # then its exact edge test for the pairs that pass it
+            sc = self.start_cs[rows, 0:1]
+            ss = self.start_cs[rows, 1:2]
+            ex = px[None, :] - self.start_xy[rows, 0:1]
+            ey = py[None, :] - self.start_xy[rows, 1:2]
+            x0 = sc * ex + ss * ey
+            y0 = -ss * ex + sc * ey
+            v = self.v[rows, None]
+            w = self.omega[rows, None]
+            sg = sigma_end[rows, None]
+            h = 0.5 * w * sg
+            h2 = h * h
+            den = 1.0 + h2
+            x1 = (x0 * (1.0 - h2) + y0 * w * sg - v * sg) / den
+            y1 = (-x0 * w * sg + y0 * (1.0 - h2) + v * h * sg) / den
+            pad = 0.5 * (np.abs(x1 - x0) + np.abs(y1 - y0))
+            box = (np.minimum(x0, x1) - pad <= far_x) & (np.maximum(x0, x1) + pad >= near_x) \
+                & (np.minimum(y0, y1) - pad <= far_x * tan_a) \
+                & (np.maximum(y0, y1) + pad >= -far_x * tan_a)
+            for a, k in zip(*np.nonzero(~ok & sweep[rows, None] & box), strict=True):
+                i = rows.start + int(a)
+                ok[a, k] = path_meets_zone(float(x0[a, k]), float(y0[a, k]), float(self.v[i]),
+                                           float(self.omega[i]), float(sigma_end[i]), near_x,
+                                           far_x, tan_a)
             d = np.sqrt(dx * dx + dy * dy)
-            ok = ~((d < rmin) | (d > rmax)
-                   | ((self.cs[rows, 0:1] * dx + self.cs[rows, 1:2] * dy) < wp.ahead_cos * d))
             count[rows] = ok.sum(axis=1)
             if px.size:
                 best = np.where(ok, d, np.inf).argmin(axis=1)  # first minimum: lowest index
@@ -503,6 +623,10 @@ class NumpyWorld:
             frac[i] = f
         x1 = self.xy[:, 0]
         y1 = self.xy[:, 1]
+        self.start_xy[:, 0] = x0
+        self.start_xy[:, 1] = y0
+        self.start_cs[:] = self.cs
+        self.move_time[:] = frac * wp.dt
         blocked = (frac < 1.0).astype(np.int64)
         self.blocked[:] = blocked
         self.events[2] += int(blocked.sum())
@@ -521,26 +645,19 @@ class NumpyWorld:
 
     # ---- grip -----------------------------------------------------------------
 
-    def _scoopable(self, gx: float, gy: float) -> int:
-        """The floor puck that fits the gripper at (gx, gy): top level, nearest, lowest."""
-        lim2 = self.wp.scoop_radius * self.wp.scoop_radius
-        dx = self.puck_xy[:, 0] - gx
-        dy = self.puck_xy[:, 1] - gy
+    def _floor_near(self, x: float, y: float, dist: float, strict: bool) -> np.ndarray:
+        """Floor pucks within ``dist`` of (x, y) (``< dist`` if strict), in index order."""
+        dx = self.puck_xy[:, 0] - x
+        dy = self.puck_xy[:, 1] - y
         d2 = dx * dx + dy * dy
-        cand = np.flatnonzero((d2 <= lim2) & (self.puck_holder < 0))
-        if cand.size == 0:
-            return -1
-        order = np.lexsort((cand, d2[cand], -self.puck_level[cand]))
-        return int(cand[order[0]])
+        close = d2 < dist * dist if strict else d2 <= dist * dist
+        return np.flatnonzero(close & (self.puck_holder < 0))
 
     def _stack_level(self, gx: float, gy: float) -> int:
-        lim2 = self.wp.stack_dist * self.wp.stack_dist
-        dx = self.puck_xy[:, 0] - gx
-        dy = self.puck_xy[:, 1] - gy
-        under = (dx * dx + dy * dy < lim2) & (self.puck_holder < 0)
-        return int(self.puck_level[under].max()) + 1 if under.any() else 0
+        under = self._floor_near(gx, gy, self.wp.stack_dist, strict=True)
+        return int(self.puck_level[under].max()) + 1 if under.size else 0
 
-    def _drop_all(self, i: int, gx: float, gy: float) -> None:
+    def _put_down_all(self, i: int, gx: float, gy: float) -> None:
         for a in range(int(self.holding[i])):
             q = self.held[i, a]
             self.puck_level[q] = self._stack_level(gx, gy)
@@ -549,12 +666,103 @@ class NumpyWorld:
             self.held[i, a] = -1
         self.holding[i] = 0
 
+    def _covered(self, q: int) -> bool:
+        over = self._floor_near(float(self.puck_xy[q, 0]), float(self.puck_xy[q, 1]),
+                                self.wp.stack_dist, strict=True)
+        return bool(np.any(self.puck_level[over[over != q]] > self.puck_level[q]))
+
+    def _settle(self, x: float, y: float, level: int) -> None:
+        """Pucks above a removed one settle, lowest (level, index) first."""
+        lv = self.puck_level
+        queue: list[int] = []
+
+        def queue_above(px: float, py: float, above: int) -> None:
+            for o in self._floor_near(px, py, self.wp.stack_dist, strict=True):
+                if lv[o] > above and int(o) not in queue:
+                    queue.append(int(o))
+
+        queue_above(x, y, level)
+        while queue:
+            p = min(queue, key=lambda q: (lv[q], q))
+            queue.remove(p)
+            px, py = float(self.puck_xy[p, 0]), float(self.puck_xy[p, 1])
+            under = self._floor_near(px, py, self.wp.stack_dist, strict=True)
+            under = under[(under != p) & (lv[under] < lv[p])]
+            top = int(lv[under].max()) if under.size else -1
+            if top + 1 < lv[p]:
+                old = int(lv[p])
+                lv[p] = top + 1
+                queue_above(px, py, old)
+
+    def _mouth_entry(self, x0: float, y0: float, v: float, w: float, sigma_end: float
+                     ) -> float:
+        wp = self.wp
+        best = math.inf
+        for s in path_line_roots(x0, y0, v, w, 1.0, 0.0, wp.gripper_offset):
+            if s < 0.0 or s > sigma_end or s >= best:
+                continue
+            _, yy = path_point(x0, y0, v, w, s)
+            if abs(yy) <= wp.scoop_half and -v + w * yy < 0.0:
+                best = s
+        return best
+
+    def _sweep_reach(self, i: int) -> float:
+        wp = self.wp
+        v, w, m = float(self.v[i]), float(self.omega[i]), wp.gripper_offset
+        return float(self.move_time[i]) * math.sqrt(v * v + m * m * w * w) + wp.scoop_half \
+            + wp.stack_dist
+
+    def _sweep(self, i: int, beckers: bool, cap: int) -> None:
+        """The scoop along robot i's last move (the engine's rules, puck by puck)."""
+        wp = self.wp
+        v, w, T = float(self.v[i]), float(self.omega[i]), float(self.move_time[i])
+        x, y = float(self.start_xy[i, 0]), float(self.start_xy[i, 1])
+        c, s = float(self.start_cs[i, 0]), float(self.start_cs[i, 1])
+        sigma_end = sigma_of_time(w, T)
+        gx0 = x + wp.gripper_offset * c
+        gy0 = y + wp.gripper_offset * s
+        reach = self._sweep_reach(i)
+        sigma_min = 0.0
+        while True:
+            best, best_key = -1, None
+            for q in self._floor_near(gx0, gy0, reach, strict=False):
+                dx = float(self.puck_xy[q, 0]) - x
+                dy = float(self.puck_xy[q, 1]) - y
+                sq = self._mouth_entry(c * dx + s * dy, -s * dx + c * dy, v, w, sigma_end)
+                if sq < sigma_min or sq == math.inf:
+                    continue
+                key = (sq, -int(self.puck_level[q]), int(q))
+                if (best_key is None or key < best_key) and not self._covered(int(q)):
+                    best, best_key = int(q), key
+            if best < 0:
+                return
+            q = best
+            if self.holding[i] < cap:
+                px, py, level = float(self.puck_xy[q, 0]), float(self.puck_xy[q, 1]), \
+                    int(self.puck_level[q])
+                self.puck_holder[q] = i
+                self.puck_level[q] = 0
+                self.held[i, self.holding[i]] = q
+                self.holding[i] += 1
+                self._settle(px, py, level)
+                self.events[0] += 1
+                if not beckers:
+                    return
+                sigma_min = best_key[0]
+            else:  # Beckers: one more than the scoop holds -> leave them all on that puck
+                self._put_down_all(i, float(self.puck_xy[q, 0]), float(self.puck_xy[q, 1]))
+                self.grip_event[i] = 1
+                self.events[3] += 1
+                self.events[1] += 1
+                return
+
     def grip(self, cmd: np.ndarray) -> None:
-        """Scoop / put down / Beckers release in index order; held pucks follow.
+        """Swept scoop / put down / Beckers release in index order; held pucks follow.
 
         Only robots that can change the pucks are visited one by one: those
-        with a scoopable puck now, those putting down, and those whose gripper
-        is near a gripper that puts down (a puck dropped this step may fit it).
+        driving forward with a floor puck within their sweep's reach, those
+        putting down, and those whose reach a put-down or a Beckers release of
+        another robot may touch (generous: visiting a robot is always exact).
         """
         wp = self.wp
         n = self.n_robots
@@ -566,43 +774,39 @@ class NumpyWorld:
         g = cmd[:, CMD_GRIP]
         want = np.full(n, True) if beckers else (g == GRIP_PICK) & (self.holding < cap)
         drop = ~want & (not beckers) & (g == GRIP_DROP) & (self.holding > 0)
-        active = drop.copy()
+        sweep = want & (self.v > 0.0) & (self.move_time > 0.0)
+        s_idx = np.flatnonzero(sweep)
+        reach = np.zeros(n)
+        reach[s_idx] = [self._sweep_reach(int(i)) for i in s_idx]
+        g0x = self.start_xy[:, 0] + wp.gripper_offset * self.start_cs[:, 0]
+        g0y = self.start_xy[:, 1] + wp.gripper_offset * self.start_cs[:, 1]
         floor = np.flatnonzero(self.puck_holder < 0)
-        w_idx = np.flatnonzero(want)
-        lim2 = wp.scoop_radius * wp.scoop_radius
-        for rows in _blocks(w_idx.size, floor.size):
-            dx = self.puck_xy[floor, 0][None, :] - gx[w_idx[rows], None]
-            dy = self.puck_xy[floor, 1][None, :] - gy[w_idx[rows], None]
-            active[w_idx[rows]] |= (dx * dx + dy * dy <= lim2).any(axis=1)
-        # robots that may put pucks down this step: GRIP_DROP, or a Beckers release
-        d_idx = np.flatnonzero(drop | (active & want & (self.holding >= cap)))
-        if d_idx.size and w_idx.size:  # generous: visiting a robot one by one is always exact
-            near = 4.0 * lim2
-            for a in d_idx:
-                ddx = gx[w_idx] - gx[a]
-                ddy = gy[w_idx] - gy[a]
-                active[w_idx[ddx * ddx + ddy * ddy <= near]] = True
+        active = drop.copy()
+        for rows in _blocks(s_idx.size, floor.size):
+            idx = s_idx[rows]
+            dx = self.puck_xy[floor, 0][None, :] - g0x[idx, None]
+            dy = self.puck_xy[floor, 1][None, :] - g0y[idx, None]
+            active[idx] |= (dx * dx + dy * dy <= (reach[idx] ** 2)[:, None]).any(axis=1)
+        # where pucks may be put down this step: at a dropping gripper, or (a Beckers
+        # release) on a puck within a sweeping robot's reach
+        put = [(float(gx[j]), float(gy[j]), 0.0) for j in np.flatnonzero(drop)]
+        if beckers:
+            put += [(float(g0x[j]), float(g0y[j]), float(reach[j]))
+                    for j in np.flatnonzero(active & sweep)]
+        for px, py, pr in put:
+            d2 = (g0x[s_idx] - px) ** 2 + (g0y[s_idx] - py) ** 2
+            active[s_idx[d2 <= (reach[s_idx] + pr + 1e-9) ** 2]] = True
         for i in np.flatnonzero(active):
-            gxi, gyi = float(gx[i]), float(gy[i])
-            if want[i]:
-                q = self._scoopable(gxi, gyi)
-                if q < 0:
-                    continue
-                if self.holding[i] < cap:
-                    self.puck_holder[q] = i
-                    self.puck_level[q] = 0
-                    self.puck_xy[q] = gxi, gyi
-                    self.held[i, self.holding[i]] = q
-                    self.holding[i] += 1
-                    self.events[0] += 1
-                else:  # Beckers: one more than the scoop holds -> leave them all here
-                    self._drop_all(i, gxi, gyi)
-                    self.grip_event[i] = 1
-                    self.events[3] += 1
+            i = int(i)
+            if sweep[i]:
+                self._sweep(i, beckers, cap)
+            elif drop[i]:
+                gxi, gyi = float(gx[i]), float(gy[i])
+                if min(min(gxi, wp.width - gxi), min(gyi, wp.height - gyi)) >= wp.r_puck:
+                    self._put_down_all(i, gxi, gyi)
                     self.events[1] += 1
-            else:
-                self._drop_all(i, gxi, gyi)
-                self.events[1] += 1
+                else:
+                    self.events[4] += 1
         rows, cols = np.nonzero(self.held >= 0)
         q = self.held[rows, cols]
         self.puck_xy[q, 0] = gx[rows]

@@ -1,8 +1,8 @@
 """The NumPy baseline computes the engine's step: same observations, same moves, same grip.
 
 The baseline (``benchmarks/numpy_baseline.py``) shares no stage code with the
-engine's kernels, only the scenario, the start state and the sector tables;
-both start from the same ``Scenario`` and seed. Observations must be equal
+engine's kernels, not even the sector tables: only the scenario and the start
+state; both start from the same ``Scenario`` and seed. Observations must be equal
 (the goal bearing, computed with ``np.arctan2``, to 1e-12) and a sequence of
 commands must give the same poses and pucks as ``World.act``.
 """
@@ -110,11 +110,13 @@ def test_a_single_robot_steps_like_the_engine():
 
 
 def hand_world(**extra: object) -> swarm.Scenario:
-    """Two robots facing each other 10 cm apart, a puck in robot 0's gripper, a puck
-    ahead of it to put the first one down on, and a third robot heading into a wall."""
+    """Two robots facing each other 10 cm apart, a puck at robot 0's mouth, a puck
+    ahead of it to put the first one down on, and a third robot heading into a wall
+    with a puck in its mouth (to put down against the wall: refused)."""
     x0, y0 = 0.5, 0.75
-    robots = [[x0, y0, 0.0], [x0 + 0.25, y0, math.pi], [1.5 - 0.05, 0.3, 0.0]]
-    pucks = [[x0 + OFFSET, y0], [x0 + OFFSET + 0.02, y0 + 0.005], [0.2, 0.2], [1.2, 1.2]]
+    robots = [[x0, y0, 0.0], [x0 + 0.25, y0, math.pi], [1.5 - 0.07, 0.3, 0.0]]
+    pucks = [[x0 + OFFSET + 0.002, y0], [x0 + OFFSET + 0.02, y0 + 0.005], [0.2, 0.2], [1.2, 1.2],
+             [1.5 - 0.07 + OFFSET + 0.002, 0.3]]
     data = {"robots": {"count": 3, "start_poses": robots},
             "pucks": {"layout": "custom", "positions": pucks}}
     data.update(extra)
@@ -129,17 +131,22 @@ def commands(rows: list[list[float]]) -> np.ndarray:
 
 
 def test_hand_world_exercises_pickup_stacking_drop_and_clipping():
-    pick = commands([[MODE_HEADING, 0.0, 0.0, GRIP_PICK], [MODE_HEADING, math.pi, 0.1, GRIP_KEEP],
-                     [MODE_HEADING, 0.0, 0.1, GRIP_KEEP]])
+    pick = commands([[MODE_HEADING, 0.0, 0.05, GRIP_PICK],
+                     [MODE_HEADING, math.pi, 0.1, GRIP_KEEP],
+                     [MODE_HEADING, 0.0, 0.05, GRIP_PICK]])
     push = pick.copy()
-    push[0, :4] = MODE_HEADING, 0.0, 0.1, GRIP_KEEP
+    push[:, 3] = GRIP_KEEP
+    push[0, 2] = push[2, 2] = 0.1
     drop = push.copy()
     drop[0, 3] = GRIP_DROP
-    w = drive(hand_world(), 1, [pick, drop] + [push] * 10)
-    events = dict(zip(("pickups", "drops", "clipped", "releases"), w.scratch.events.tolist(),
-                      strict=True))
+    wall_drop = push.copy()
+    wall_drop[2, 3] = GRIP_DROP
+    w = drive(hand_world(), 1, [pick, drop] + [push] * 10 + [wall_drop])
+    events = dict(zip(("pickups", "drops", "clipped", "releases", "refused"),
+                      w.scratch.events.tolist(), strict=True))
     # the comparison above is only meaningful if each path really ran
-    assert events["pickups"] >= 1 and events["drops"] >= 1 and events["clipped"] >= 1, events
+    assert events["pickups"] >= 2 and events["drops"] >= 1 and events["clipped"] >= 1, events
+    assert events["refused"] == 1, events
     assert w.pucks.level.max() >= 1  # a puck put down on another one stacks
 
 
