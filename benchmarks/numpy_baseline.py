@@ -19,7 +19,8 @@ Stages, per step::
            a robot (robots in index order against the others' current poses)
     grip   swept scoop (forward only, first puck to enter the mouth, covered pucks
            stay), put down with stacking (refused through a wall), settling piles,
-           Beckers release on the triggering puck; held pucks follow
+           Beckers release in the scoop (on the entering puck at a wall); held
+           pucks follow
 
 Scope: walls and robots only (static obstacles raise ``NotImplementedError``).
 The floating-point formulas are the engine's, term for term, so observations
@@ -749,8 +750,12 @@ class NumpyWorld:
                 if not beckers:
                     return
                 sigma_min = best_key[0]
-            else:  # Beckers: one more than the scoop holds -> leave them all on that puck
-                self._put_down_all(i, float(self.puck_xy[q, 0]), float(self.puck_xy[q, 1]))
+            else:  # Beckers: one more than the scoop holds -> leave them all in the scoop
+                gx = float(self.xy[i, 0]) + wp.gripper_offset * float(self.cs[i, 0])
+                gy = float(self.xy[i, 1]) + wp.gripper_offset * float(self.cs[i, 1])
+                if min(min(gx, wp.width - gx), min(gy, wp.height - gy)) < wp.r_puck:
+                    gx, gy = float(self.puck_xy[q, 0]), float(self.puck_xy[q, 1])
+                self._put_down_all(i, gx, gy)
                 self.grip_event[i] = 1
                 self.events[3] += 1
                 self.events[1] += 1

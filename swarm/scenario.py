@@ -331,8 +331,23 @@ def apply_overrides(s: Scenario, overrides: list[str] | None) -> Scenario:
     return build_scenario(data)
 
 
+def shipped_scenario_path(name: str) -> Path | None:
+    """The TOML file of a scenario shipped with swarm (``swarm/scenarios/<name>.toml``)."""
+    from importlib import resources
+
+    p = resources.files("swarm") / "scenarios" / f"{name}.toml"
+    return Path(str(p)) if p.is_file() else None
+
+
 def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None) -> Scenario:
-    """A scenario from a TOML file (defaults when ``path`` is None), then overrides."""
+    """A scenario from a TOML file, or by the name of a shipped one (``"beckers1994"``,
+    ``"nav_u_trap"``, ...; defaults when ``path`` is None), then overrides."""
+    if path is not None and not Path(path).exists() and Path(path).suffix == "":
+        shipped = shipped_scenario_path(str(path))
+        if shipped is None:
+            raise ScenarioError(f"scenario {str(path)!r}: no such file, and no shipped "
+                                "scenario of that name in swarm/scenarios/")
+        path = shipped
     s = Scenario() if path is None else scenario_from_toml(Path(path).read_text())
     return apply_overrides(s, overrides)
 

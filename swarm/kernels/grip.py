@@ -26,9 +26,10 @@ would cross a wall or a static obstacle is refused (the robot keeps its puck,
 
 Beckers mode [lit]: the scoop collects every puck it meets, up to ``capacity =
 threshold - 1`` (several in one move if they come one after another); when one
-more comes, all held pucks are left on top of that puck, where it lies (a floor
-puck, so inside the walls), the sweep ends and ``grip_event`` is raised so the
-controller backs off and turns.
+more comes, all held pucks are put down in the scoop, at the end pose's gripper
+point (stacked on what they overlap), or, when a puck's disc there would cross a
+wall or an obstacle, on top of the puck that came in (a floor puck, so inside);
+the sweep ends and ``grip_event`` is raised so the controller backs off and turns.
 
 Piles settle [default]: when a puck is taken away, each floor puck that rested
 above it takes level 1 + the highest level of the overlapping floor pucks below
@@ -230,7 +231,7 @@ def _put_down_all(i, gx, gy, wp, robots, pucks, pgrid, near):
 
 
 @njit(cache=True, _nrt=False)
-def _sweep(i, beckers, cap, wp, robots, pucks, pgrid, events, near, queue):
+def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue):
     """The scoop along robot i's last move: pick-ups, and Beckers' release."""
     T = robots.move_time[i]
     v = robots.v[i]
@@ -260,8 +261,14 @@ def _sweep(i, beckers, cap, wp, robots, pucks, pgrid, events, near, queue):
             if not beckers:
                 return
             sigma_min = sq
-        else:  # Beckers: one more than the scoop holds -> leave them all on that puck
-            _put_down_all(i, pucks.xy[q, 0], pucks.xy[q, 1], wp, robots, pucks, pgrid, near)
+        else:  # Beckers: one more than the scoop holds -> leave them all in the scoop
+            gx = robots.xy[i, 0] + m * robots.cs[i, 0]
+            gy = robots.xy[i, 1] + m * robots.cs[i, 1]
+            if static_clearance(gx, gy, wp.width, wp.height, obst.circles,
+                                obst.rects) < wp.r_puck:
+                gx = pucks.xy[q, 0]   # the scoop pokes through a wall or an obstacle:
+                gy = pucks.xy[q, 1]   # on the puck that came in (a floor puck: legal)
+            _put_down_all(i, gx, gy, wp, robots, pucks, pgrid, near)
             robots.grip_event[i] = 1
             events[EVENT_RELEASES] += 1
             events[EVENT_DROPS] += 1
@@ -284,7 +291,7 @@ def grip_all(wp, robots, pucks, obst, pgrid, cmd, events, near, queue):
     for i in range(xy.shape[0]):
         robots.grip_event[i] = 0
         if beckers or (cmd[i, CMD_GRIP] == GRIP_PICK and holding[i] < cap):
-            _sweep(i, beckers, cap, wp, robots, pucks, pgrid, events, near, queue)
+            _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
         gx = xy[i, 0] + wp.gripper_offset * cs[i, 0]
         gy = xy[i, 1] + wp.gripper_offset * cs[i, 1]
         if not beckers and cmd[i, CMD_GRIP] == GRIP_DROP and holding[i] > 0:

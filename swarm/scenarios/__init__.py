@@ -1,1 +1,2 @@
-"""Scenario files shipped with swarm: the navigation environments of SPEC §3."""
+"""Scenario files shipped with swarm, loadable by name with ``swarm.load_scenario(name)``:
+the navigation environments (``nav_*``) and Beckers' 1994 arena (``beckers1994``)."""

@@ -198,11 +198,25 @@ def test_beckers_mode_holds_two_and_releases_all_on_the_third():
     assert w.robots.holding[0] == 2      # the second puck entered
     for _ in range(2):
         w.act(cmd(v=0.1))
-    # the third would enter: all are left on top of it, where it lies, and the event raised
+    # the third would enter: the two are left in the scoop, on top of each other and of
+    # the third (1.5 cm behind the gripper point, overlapping), and the event is raised
     assert w.robots.holding[0] == 0 and w.robots.grip_event[0] == 1
     assert (w.pucks.holder == -1).all()
-    assert np.allclose(w.pucks.xy, pucks[2])
+    assert np.allclose(w.pucks.xy[:2], [0.55 + G, 0.5]) and np.allclose(w.pucks.xy[2], pucks[2])
     assert w.pucks.level.tolist() == [1, 2, 0]
+
+
+def test_a_beckers_release_at_a_wall_goes_onto_the_entering_puck():
+    # facing the east wall, the gripper point 1 cm inside it: a puck's disc there would
+    # cross the wall, so the held pucks are left on the puck that came in
+    x = 1.5 - G - 0.01 - 0.05
+    pucks = [(x + G + 0.005, 0.5), (x + G + 0.025, 0.5), (x + G + 0.045, 0.5)]
+    w = world([(x, 0.5, 0.0)], pucks, gripper={"mode": "beckers"})
+    for _ in range(5):
+        w.act(cmd(v=0.1))
+    assert w.scratch.events[3] == 1 and w.robots.holding[0] == 0
+    assert np.allclose(w.pucks.xy, pucks[2]) and w.pucks.level.tolist() == [1, 2, 0]
+    assert (w.pucks.xy <= 1.5 - r).all()
 
 
 def test_beckers_scoop_takes_several_pucks_in_one_long_step():
