@@ -11,8 +11,9 @@ Python (the baseline measures the step, not a re-implemented controller).
 
 Stages, per step::
 
-    sense  IR bits (walls, other robots), concentration counts C_i (whole
-           arena), puck ahead, cluster ahead, pose/velocity/time fields
+    sense  IR bits (walls, other robots), concentration counts C_i and the
+           bearings of their pucks' centroids (whole arena), puck ahead,
+           cluster ahead, pose/velocity/time fields
     decide ctrl.decide(obs[i], memory[i], params, seed, i, step, cmd[i])
     track  Kanayama law (MODE_HEADING) or (v, omega) as given, clipped
     move   exact arc; clipped by bisection before any overlap with a wall or
@@ -52,6 +53,7 @@ from controllers.api import (
     OBS_BLOCKED,
     OBS_CLUSTER_AHEAD,
     OBS_CONC,
+    OBS_CONC_BEARING,
     OBS_DT,
     OBS_GOAL_BEARING,
     OBS_GOAL_DISTANCE,
@@ -76,6 +78,7 @@ from controllers.api import (
     SENSE_BIT_CONCENTRATION,
     params_to_array,
 )
+from swarm.kernels.fixed import FIX_SCALE, FIX_UNIT
 from swarm.kernels.sense import sector_boundaries, sector_geometry
 from swarm.params import MODE_BECKERS, world_params
 from swarm.scenario import Scenario
@@ -262,7 +265,8 @@ class NumpyWorld:
         return bits
 
     def _concentration(self, obs: np.ndarray) -> None:
-        """Floor pucks per sector, whole arena, normalised (SPEC §1)."""
+        """Floor pucks per sector, whole arena, normalised (SPEC §1), and the bearing of
+        each sector's centroid from int64 fixed-point coordinate sums (as the engine)."""
         n = self.n_robots
         x = self.xy[:, 0]
         y = self.xy[:, 1]
@@ -271,10 +275,14 @@ class NumpyWorld:
         floor = self.puck_holder < 0
         px = self.puck_xy[floor, 0]
         py = self.puck_xy[floor, 1]
+        qx = (px * FIX_SCALE).astype(np.int64)   # truncated, as swarm.kernels.fixed.fixed
+        qy = (py * FIX_SCALE).astype(np.int64)
         e = self.edges
         lookup = self.lookup
         tiled = e.shape[0] == 6 and lookup[0] == -1 and lookup[6] == -1
         counts = np.zeros((n, N_SECTORS))
+        sum_x = np.zeros((n, N_SECTORS), np.int64)
+        sum_y = np.zeros((n, N_SECTORS), np.int64)
         for rows in _blocks(n, px.size):
             dx = px[None, :] - x[rows, None]
             dy = py[None, :] - y[rows, None]
@@ -295,6 +303,16 @@ class NumpyWorld:
                 np.arange(nb)[:, None]
             counts[rows] = np.bincount(code.ravel(), minlength=nb * (N_SECTORS + 1)) \
                 .reshape(nb, N_SECTORS + 1)[:, :N_SECTORS]
+            for k in range(N_SECTORS):   # integer sums: exact, as the engine's
+                mine = sector == k
+                sum_x[rows, k] = np.where(mine, qx[None, :], 0).sum(axis=1)
+                sum_y[rows, k] = np.where(mine, qy[None, :], 0).sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            dx = (sum_x / counts) * FIX_UNIT - x[:, None]
+            dy = (sum_y / counts) * FIX_UNIT - y[:, None]
+        bearing = np.arctan2(-s[:, None] * dx + c[:, None] * dy, c[:, None] * dx + s[:, None] * dy)
+        obs[:, OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS] = np.where(counts > 0.0, bearing,
+                                                                         0.0)
         total = counts[:, 0] + counts[:, 1] + counts[:, 2] + counts[:, 3] + counts[:, 4]
         with np.errstate(invalid="ignore", divide="ignore"):
             obs[:, OBS_CONC:OBS_CONC + N_SECTORS] = np.where(total[:, None] > 0.0,

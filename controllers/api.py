@@ -71,7 +71,9 @@ OBS_V_MAX = 25           # m/s
 OBS_OMEGA_MAX = 26       # rad/s
 OBS_SECTOR_HALF = 27     # rad, half-width of one sensor sector
 OBS_GRIP_MODE = 28       # 0: the gripper obeys commands (Tsankova); 1: Beckers' threshold scoop
-OBS_SIZE = 29
+OBS_CONC_BEARING = 29    # 5 bearings (rad, relative to the heading) of the centroid of the
+#                          pucks each C_i counts, S1 .. S5; 0 where a sector is empty
+OBS_SIZE = 34
 
 N_SECTORS = 5
 
@@ -79,8 +81,9 @@ N_SECTORS = 5
 SECTOR_CENTRES = tuple(math.radians(a) for a in (72.0, 36.0, 0.0, -36.0, -72.0))
 
 # ---- optional senses ----------------------------------------------------------
-#: The whole-arena puck-concentration detectors (``OBS_CONC``): the one sense whose
-#: cost grows with the number of pucks (docs/engine.md, "Senses").
+#: The whole-arena puck-concentration detectors (``OBS_CONC``, and the bearing of the pucks
+#: each sector counts, ``OBS_CONC_BEARING``): the one sense whose cost grows with the
+#: number of pucks (docs/engine.md, "Senses").
 SENSE_CONCENTRATION = "concentration"
 #: Senses the engine computes only for controllers that declare them in ``senses``;
 #: the slots of an undeclared sense read 0. Every other slot is always filled.
@@ -249,6 +252,7 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
                 _synthetic_obs(obs, seed, r, step, rng)
                 if honour_requests and not int(declared) & int(wanted[r]) & SENSE_BIT_CONCENTRATION:
                     obs[OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
+                    obs[OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS] = 0.0
                 out[:] = np.nan
                 out[CMD_SENSE] = declared   # as the engine does before every call
                 ctrl.decide(obs, memory[r], p, seed, r, step, out)
@@ -285,12 +289,14 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
 
 def _synthetic_obs(obs: np.ndarray, seed: int, robot: int, step: int, rng: Any) -> None:
     """A plausible random observation for the conformance check."""
-    u = [rng.uniform(seed, 250, robot, step, k) for k in range(16)]
+    u = [rng.uniform(seed, 250, robot, step, k) for k in range(21)]
     obs[:] = 0.0
     for i in range(N_SECTORS):
         obs[OBS_IR + i] = 1.0 if u[i] < 0.15 else 0.0
     c = np.array(u[5:10])
     obs[OBS_CONC:OBS_CONC + N_SECTORS] = c / c.sum()
+    for i in range(N_SECTORS):   # a bearing inside each sector (half-width 18 deg)
+        obs[OBS_CONC_BEARING + i] = SECTOR_CENTRES[i] + math.radians(18.0) * (2.0 * u[16 + i] - 1.0)
     obs[OBS_HOLDING] = 1.0 if u[10] < 0.5 else 0.0
     obs[OBS_PUCK_AHEAD] = float(int(u[11] * 3))
     obs[OBS_CLUSTER_AHEAD] = obs[OBS_PUCK_AHEAD] * (1 + int(u[12] * 5))

@@ -31,6 +31,7 @@ from controllers.api import (
     params_to_array,
 )
 from swarm.kernels.clusters import label_clusters
+from swarm.kernels.fixed import check_fixed_point_range
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
 from swarm.kernels.grip import N_EVENTS, grip_all
 from swarm.kernels.sense import sector_boundaries, sector_geometry, sense_all
@@ -106,6 +107,8 @@ class World:
         p = self.pucks.xy.shape[0]
         self.capacity = scenario.engine.puck_cell_capacity
         self.grid_growths = 0
+        if int(wp.sense_mask) & SENSE_BIT_CONCENTRATION:
+            check_fixed_point_range(p, wp.width, wp.height)
         # the grid concentration method scans cell-ordered positions: kept only if used
         self.keep_sorted = bool(int(wp.sense_mask) & SENSE_BIT_CONCENTRATION) and \
             wp.conc_range == math.inf and p >= wp.conc_grid_min_pucks
@@ -123,6 +126,7 @@ class World:
             cand=np.zeros(n, np.int64), near=np.zeros(max(p, 1), np.int32),
             conc_dirs=np.zeros((len(edges), 3)),
             conc_spans=np.zeros((len(edges), 2), np.int64),
+            conc_sums=np.zeros((5, 2), np.int64),
             events=np.zeros(N_EVENTS, np.int64),
             status=np.zeros(4, np.int64))
         self.scratch.cmd[:, CMD_SENSE] = wp.sense_mask   # step 0: every declared sense
@@ -141,7 +145,7 @@ class World:
         build_robot_grid(self.robots, self.rgrid, self.mask_ones)
         sense_all(step, self.wp, sc.sector_geom, sc.sector_edges, sc.sector_lookup, self.robots,
                   self.pucks, self.obst, self.pgrid, self.rgrid, sc.obs, sc.ws, sc.near,
-                  sc.conc_dirs, sc.conc_spans, sc.cmd)
+                  sc.conc_dirs, sc.conc_spans, sc.conc_sums, sc.cmd)
         return sc.obs.copy()
 
     def act(self, cmd: np.ndarray) -> None:

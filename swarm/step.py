@@ -102,6 +102,7 @@ class Scratch(NamedTuple):
     near: np.ndarray         # (p,) int32 candidate pucks of a query
     conc_dirs: np.ndarray    # (B, 3) sector edges in the world frame (concentration)
     conc_spans: np.ndarray   # (B, 2) int64 cell columns those edges cross in a row
+    conc_sums: np.ndarray    # (5, 2) int64 fixed-point puck coordinate sums per sector
     events: np.ndarray       # (N_EVENTS,) int64 cumulative counters
     status: np.ndarray       # (4,) int64
 
@@ -255,7 +256,7 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
         build_robot_grid(robots, rgrid, mask_ones)
         sense_all(step, wp, scratch.sector_geom, scratch.sector_edges, scratch.sector_lookup,
                   robots, pucks, obst, pgrid, rgrid, obs, scratch.ws, scratch.near,
-                  scratch.conc_dirs, scratch.conc_spans, cmd)
+                  scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums, cmd)
         for i in range(n):
             cmd[i, CMD_SENSE] = wp.sense_mask   # every declared sense, unless decide clears it
             decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])

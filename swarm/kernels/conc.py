@@ -26,6 +26,15 @@ test, at a cost that does not grow with the arena.
 A puck lies in sector k when its bearing is in ``(lo_k, hi_k]``:
 ``cross(lo_k, d) > 0`` and ``cross(hi_k, d) <= 0`` (sectors narrower than 180
 deg). A puck under the robot's centre has no bearing and is not counted.
+
+Beside each count, every method sums the world coordinates of the pucks it
+counts, as int64 fixed point (``swarm.kernels.fixed``): integer
+sums are exact in any order, so the centroid of a sector's pucks, and its
+bearing relative to the heading (``OBS_CONC_BEARING``, 0 for an empty sector),
+is the same bit for bit whichever method counted them. The grid method takes
+the sums of whole runs of cells from running sums over the cell-ordered
+positions (``grid.puck_grid_sort``), as it takes counts from the row prefix
+counts.
 """
 
 import math
@@ -33,11 +42,34 @@ import math
 import numpy as np
 from numba import njit
 
-from controllers.api import OBS_CONC
+from controllers.api import OBS_CONC, OBS_CONC_BEARING
+from swarm.kernels.fixed import FIX_UNIT, fixed
 
 N_SECTORS = 5
 MARGIN = 1e-9   # m: cells closer than this to an edge line are resolved puck by puck
 APEX_PAD = 1e-6  # m: a row band this close to the robot's y is resolved puck by puck
+
+
+@njit(cache=True, _nrt=False)
+def write_bearings(x, y, c, s, sums, out, row):
+    """Bearing (relative to the heading (c, s)) of the centroid of each sector's pucks,
+    from the counts in out[row, OBS_CONC:+5] and the fixed-point sums ``sums (5, 2)``,
+    into out[row, OBS_CONC_BEARING:+5]; 0 for an empty sector."""
+    for k in range(N_SECTORS):
+        n = out[row, OBS_CONC + k]
+        if n > 0.0:
+            dx = (sums[k, 0] / n) * FIX_UNIT - x
+            dy = (sums[k, 1] / n) * FIX_UNIT - y
+            out[row, OBS_CONC_BEARING + k] = math.atan2(-s * dx + c * dy, c * dx + s * dy)
+        else:
+            out[row, OBS_CONC_BEARING + k] = 0.0
+
+
+@njit(cache=True, _nrt=False)
+def clear_sums(sums):
+    for k in range(N_SECTORS):
+        sums[k, 0] = 0
+        sums[k, 1] = 0
 
 
 @njit(cache=True, _nrt=False)
@@ -68,17 +100,20 @@ def puck_sector(fx, fy, edges, lookup, tiled):
 
 
 @njit(cache=True, _nrt=False)
-def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, out, row):
+def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, sums, out, row):
     """Floor pucks per sector within sqrt(r2) m of (x, y) (r2 = inf: the whole arena,
-    SPEC §1): exact counts into out[row, OBS_CONC:OBS_CONC + 5].
+    SPEC §1): exact counts into out[row, OBS_CONC:OBS_CONC + 5], their bearings into
+    out[row, OBS_CONC_BEARING:+5] (``sums (5, 2)`` int64 is scratch).
 
     The hot loop is branch-free; the usual case of five sectors that tile the
     front half-plane (six edges) has its edges held in registers.
     """
     if edges.shape[0] == 6 and lookup[0] == -1 and lookup[6] == -1:
-        _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, out, row)
+        _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, sums, out, row)
+        write_bearings(x, y, c, s, sums, out, row)
         return
     n_edges = edges.shape[0]
+    clear_sums(sums)
     n0 = n1 = n2 = n3 = n4 = 0.0  # scalar accumulators: no allocation, no branches
     for p in range(puck_xy.shape[0]):
         dx = puck_xy[p, 0] - x
@@ -96,15 +131,19 @@ def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, ou
         n2 += k == 2
         n3 += k == 3
         n4 += k == 4
+        if k >= 0:
+            sums[k, 0] += fixed(puck_xy[p, 0])
+            sums[k, 1] += fixed(puck_xy[p, 1])
     out[row, OBS_CONC] = n0
     out[row, OBS_CONC + 1] = n1
     out[row, OBS_CONC + 2] = n2
     out[row, OBS_CONC + 3] = n3
     out[row, OBS_CONC + 4] = n4
+    write_bearings(x, y, c, s, sums, out, row)
 
 
 @njit(cache=True, _nrt=False)
-def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, out, row):
+def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, sums, out, row):
     """``concentration_counts`` for five sectors tiling the front: the outer edges
     are +-90 deg, so only the four inner edges are tested per puck."""
     e1x, e1y = edges[1, 0], edges[1, 1]
@@ -118,19 +157,41 @@ def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, out, row)
     # m >= j is the sum of edge j's flags, and each sector's count is a difference
     # of two such sums. Positions are Fortran-ordered (x and y each contiguous) so
     # this loop runs on SIMD lanes.
+    # The coordinate sums follow the same scheme: gx_j (gy_j) sums the fixed-point x (y)
+    # of the pucks that pass edge j, with flags as 0/1 multipliers (integer, exact).
     g0 = g1 = g2 = g3 = g4 = 0  # integer sums: associative, so the loop vectorises
+    gx0 = gx1 = gx2 = gx3 = gx4 = 0
+    gy0 = gy1 = gy2 = gy3 = gy4 = 0
     for p in range(puck_xy.shape[0]):
-        dx = puck_xy[p, 0] - x
-        dy = puck_xy[p, 1] - y
+        px = puck_xy[p, 0]
+        py = puck_xy[p, 1]
+        dx = px - x
+        dy = py - y
         fx = c * dx + s * dy
         fy = -s * dx + c * dy
         ok = np.int64(puck_holder[p] < 0) & np.int64((fx > 0.0) | ((fx == 0.0) & (fy > 0.0))) \
             & np.int64(dx * dx + dy * dy <= r2)
+        f1 = ok & np.int64(e1x * fy - e1y * fx > 0.0)
+        f2 = ok & np.int64(e2x * fy - e2y * fx > 0.0)
+        f3 = ok & np.int64(e3x * fy - e3y * fx > 0.0)
+        f4 = ok & np.int64(e4x * fy - e4y * fx > 0.0)
+        qx = fixed(px)
+        qy = fixed(py)
         g0 += ok
-        g1 += ok & np.int64(e1x * fy - e1y * fx > 0.0)
-        g2 += ok & np.int64(e2x * fy - e2y * fx > 0.0)
-        g3 += ok & np.int64(e3x * fy - e3y * fx > 0.0)
-        g4 += ok & np.int64(e4x * fy - e4y * fx > 0.0)
+        g1 += f1
+        g2 += f2
+        g3 += f3
+        g4 += f4
+        gx0 += ok * qx
+        gx1 += f1 * qx
+        gx2 += f2 * qx
+        gx3 += f3 * qx
+        gx4 += f4 * qx
+        gy0 += ok * qy
+        gy1 += f1 * qy
+        gy2 += f2 * qy
+        gy3 += f3 * qy
+        gy4 += f4 * qy
     for k in range(N_SECTORS):
         out[row, OBS_CONC + k] = 0.0
     out[row, OBS_CONC + lookup[1]] += g0 - g1
@@ -138,15 +199,28 @@ def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, out, row)
     out[row, OBS_CONC + lookup[3]] += g2 - g3
     out[row, OBS_CONC + lookup[4]] += g3 - g4
     out[row, OBS_CONC + lookup[5]] += g4
+    clear_sums(sums)
+    sums[lookup[1], 0] += gx0 - gx1
+    sums[lookup[2], 0] += gx1 - gx2
+    sums[lookup[3], 0] += gx2 - gx3
+    sums[lookup[4], 0] += gx3 - gx4
+    sums[lookup[5], 0] += gx4
+    sums[lookup[1], 1] += gy0 - gy1
+    sums[lookup[2], 1] += gy1 - gy2
+    sums[lookup[3], 1] += gy2 - gy3
+    sums[lookup[4], 1] += gy3 - gy4
+    sums[lookup[5], 1] += gy4
 
 
 @njit(cache=True, _nrt=False)
-def concentration_counts_near(x, y, c, s, edges, lookup, reach, puck_xy, near, n_near, out,
-                              row):
+def concentration_counts_near(x, y, c, s, edges, lookup, reach, puck_xy, near, n_near, sums,
+                              out, row):
     """Floor pucks per sector within ``reach`` m of (x, y) (centre distance), from the
-    candidates ``near[:n_near]`` (``grid.pucks_around``), into out[row, OBS_CONC:+5]."""
+    candidates ``near[:n_near]`` (``grid.pucks_around``), into out[row, OBS_CONC:+5],
+    and their bearings (``sums (5, 2)`` int64 is scratch)."""
     tiled = is_tiled(edges, lookup)
     r2 = reach * reach
+    clear_sums(sums)
     for k in range(N_SECTORS):
         out[row, OBS_CONC + k] = 0.0
     for a in range(n_near):
@@ -157,37 +231,45 @@ def concentration_counts_near(x, y, c, s, edges, lookup, reach, puck_xy, near, n
             k = puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled)
             if k >= 0:
                 out[row, OBS_CONC + k] += 1.0
+                sums[k, 0] += fixed(puck_xy[q, 0])
+                sums[k, 1] += fixed(puck_xy[q, 1])
+    write_bearings(x, y, c, s, sums, out, row)
 
 
 @njit(cache=True, _nrt=False)
 def _resolve_run(cy, cx0, cx1, x, y, c, s, edges, lookup, tiled, sorted_xy, sorted_base,
-                 row_prefix, out, row):
+                 row_prefix, sums, out, row):
     """Add the pucks of cells cx0..cx1 of row cy to their sectors, one by one: they lie
     together in the cell-ordered positions (``grid.puck_grid_sort``)."""
     base = sorted_base[cy]
     for q in range(base + row_prefix[cy, cx0], base + row_prefix[cy, cx1 + 1]):
-        dx = sorted_xy[q, 0] - x
-        dy = sorted_xy[q, 1] - y
+        px = sorted_xy[q, 0]
+        py = sorted_xy[q, 1]
+        dx = px - x
+        dy = py - y
         k = puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled)
         if k >= 0:
             out[row, OBS_CONC + k] += 1.0
+            sums[k, 0] += fixed(px)
+            sums[k, 1] += fixed(py)
 
 
 @njit(cache=True, _nrt=False)
 def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_prefix, sorted_xy,
-                              sorted_base, dirs, spans, out, row):
+                              sorted_base, sorted_cum, dirs, spans, sums, out, row):
     """Exact counts per sector from the puck grid (see the module docstring).
 
     Row by row: in a band of cells above (below) the robot, only the boundary
     rays pointing up (down) pass, each through a few cells. Those cells are
     resolved puck by puck; every run of cells between them lies wholly in one
     sector (or behind the robot), found from one point of the run, and is
-    counted from the row's prefix counts. The robot's own row is resolved puck
-    by puck. Each crossed cell is visited once, for all sectors together.
+    counted from the row's prefix counts (its coordinate sums from the running
+    sums ``sorted_cum``). The robot's own row is resolved puck by puck. Each
+    crossed cell is visited once, for all sectors together.
 
-    dirs (B, 3) float64 and spans (B, 2) int64 are scratch buffers (B sector
-    edges). The grid must hold every floor puck (no overflow) and its cell-ordered
-    positions must be fresh (``grid.puck_grid_sort``).
+    dirs (B, 3) float64, spans (B, 2) int64 and sums (5, 2) int64 are scratch
+    buffers (B sector edges). The grid must hold every floor puck (no overflow)
+    and its cell-ordered positions must be fresh (``grid.puck_grid_sort``).
     """
     nx = g_shape[0]
     ny = g_shape[1]
@@ -208,13 +290,14 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_pr
             dirs[e, 2] = MARGIN / abs(uy)
     for k in range(N_SECTORS):
         out[row, OBS_CONC + k] = 0.0
+    clear_sums(sums)
     last = nx - 1
     for cy in range(ny):
         y0 = cy * h
         y1 = y0 + h
         if y0 - APEX_PAD <= y <= y1 + APEX_PAD:
             _resolve_run(cy, 0, last, x, y, c, s, edges, lookup, tiled, sorted_xy, sorted_base,
-                         row_prefix, out, row)
+                         row_prefix, sums, out, row)
             continue
         upper = y0 > y
         n_spans = 0
@@ -251,7 +334,12 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_pr
                 k = puck_sector(c * dx + s * dy, -s * dx + c * dy, edges, lookup, tiled)
                 if k >= 0:
                     out[row, OBS_CONC + k] += row_prefix[cy, a] - row_prefix[cy, pos]
+                    q0 = sorted_base[cy] + row_prefix[cy, pos]
+                    q1 = sorted_base[cy] + row_prefix[cy, a]
+                    sums[k, 0] += sorted_cum[q1, 0] - sorted_cum[q0, 0]
+                    sums[k, 1] += sorted_cum[q1, 1] - sorted_cum[q0, 1]
             if b >= pos:
                 _resolve_run(cy, max(a, pos), b, x, y, c, s, edges, lookup, tiled, sorted_xy,
-                             sorted_base, row_prefix, out, row)
+                             sorted_base, row_prefix, sums, out, row)
                 pos = b + 1
+    write_bearings(x, y, c, s, sums, out, row)

@@ -20,6 +20,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from swarm.kernels.fixed import fixed
+
 
 class PuckGrid(NamedTuple):
     counts: np.ndarray   # (n_cells,) int32, pucks in each cell
@@ -33,6 +35,9 @@ class PuckGrid(NamedTuple):
     sorted_xy: np.ndarray    # (n_pucks or 0, 2) float64
     sorted_base: np.ndarray  # (ny + 1,) int64, first entry of each row in sorted_xy
     sorted_at: np.ndarray    # (1,) int64, shape[3] when sorted_xy was made (-1: never)
+    # running sums of sorted_xy in int64 fixed point (``conc.fixed``): entry q sums the
+    # entries before q, so any run of entries has exact coordinate sums
+    sorted_cum: np.ndarray   # (n_pucks + 1 or 0, 2) int64
 
 
 class CsrGrid(NamedTuple):
@@ -70,7 +75,8 @@ def make_puck_grid(width: float, height: float, min_cell: float, n_pucks: int,
                     np.full(n_pucks, -1, np.int32), np.array([nx, ny, 0, 0], np.int64),
                     np.array([cell]), np.zeros((ny, nx + 1), np.int32),
                     np.zeros((n_pucks if keep_sorted else 0, 2)), np.zeros(ny + 1, np.int64),
-                    np.array([-1], np.int64))
+                    np.array([-1], np.int64),
+                    np.zeros((n_pucks + 1 if keep_sorted else 0, 2), np.int64))
 
 
 def make_csr_grid(width: float, height: float, min_cell: float, n: int) -> CsrGrid:
@@ -207,17 +213,21 @@ def pucks_around(x, y, reach, puck_holder, g_counts, g_items, g_shape, g_cell, o
 
 @njit(cache=True, _nrt=False)
 def puck_grid_sort(counts, items, shape, row_prefix, puck_xy, sorted_xy, sorted_base,
-                   sorted_at):
-    """Refresh the cell-ordered positions if the grid changed since they were made.
+                   sorted_at, sorted_cum):
+    """Refresh the cell-ordered positions and their running fixed-point sums if the grid
+    changed since they were made.
 
     The pucks of cells cx0..cx1 of row cy are then sorted_xy[a:b] with
-    a = sorted_base[cy] + row_prefix[cy, cx0], b = sorted_base[cy] + row_prefix[cy, cx1 + 1].
+    a = sorted_base[cy] + row_prefix[cy, cx0], b = sorted_base[cy] + row_prefix[cy, cx1 + 1],
+    and their coordinate sums are sorted_cum[b] - sorted_cum[a].
     """
     if sorted_at[0] == shape[3]:
         return
     nx = shape[0]
     ny = shape[1]
     pos = 0
+    sorted_cum[0, 0] = 0
+    sorted_cum[0, 1] = 0
     for cy in range(ny):
         sorted_base[cy] = pos
         for cx in range(nx):
@@ -226,6 +236,8 @@ def puck_grid_sort(counts, items, shape, row_prefix, puck_xy, sorted_xy, sorted_
                 q = items[cc, i]
                 sorted_xy[pos, 0] = puck_xy[q, 0]
                 sorted_xy[pos, 1] = puck_xy[q, 1]
+                sorted_cum[pos + 1, 0] = sorted_cum[pos, 0] + fixed(puck_xy[q, 0])
+                sorted_cum[pos + 1, 1] = sorted_cum[pos, 1] + fixed(puck_xy[q, 1])
                 pos += 1
     sorted_base[ny] = pos
     sorted_at[0] = shape[3]

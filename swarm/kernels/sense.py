@@ -18,6 +18,7 @@ from controllers.api import (
     OBS_BLOCKED,
     OBS_CLUSTER_AHEAD,
     OBS_CONC,
+    OBS_CONC_BEARING,
     OBS_DT,
     OBS_GOAL_BEARING,
     OBS_GOAL_DISTANCE,
@@ -222,15 +223,15 @@ def pucks_within(px, py, dist, puck_xy, near, n_near):
 
 @njit(cache=True, _nrt=False)
 def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid, obs, ws,
-              near, conc_dirs, conc_spans, cmd):
+              near, conc_dirs, conc_spans, conc_sums, cmd):
     """Fill one observation row per robot (the 'sense' stage).
 
     An optional sense is computed for robot i when the controller declares it
     (``wp.sense_mask``) and requested it in its last command (``cmd[i, CMD_SENSE]``);
     otherwise its slots read 0.
 
-    ws (5, 6), near (n_pucks,), conc_dirs (B, 3) and conc_spans (B, 2) are
-    scratch buffers (B sector edges).
+    ws (5, 6), near (n_pucks,), conc_dirs (B, 3), conc_spans (B, 2) and conc_sums
+    (5, 2) int64 are scratch buffers (B sector edges).
     """
     rxy = robots.xy
     rcs = robots.cs
@@ -264,6 +265,7 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
         if (int(wp.sense_mask) & int(cmd[i, CMD_SENSE]) & SENSE_BIT_CONCENTRATION) == 0:
             for k in range(N_SECTORS):
                 obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
+                obs[i, OBS_CONC_BEARING + k] = 0.0
         else:
             # a finite range: the grid's candidates around the robot when the range is
             # small against the arena (or there are many pucks), else all pucks
@@ -272,16 +274,18 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
                 n_near = pucks_around(x, y, wp.conc_range, holder, g_counts, g_items, g_shape,
                                       g_cell, near)
                 concentration_counts_near(x, y, c, s, edges, lookup, wp.conc_range, puck_xy,
-                                          near, n_near, obs, i)
+                                          near, n_near, conc_sums, obs, i)
             elif many and pgrid.sorted_xy.shape[0] == puck_xy.shape[0]:
                 puck_grid_sort(g_counts, g_items, g_shape, pgrid.row_prefix, puck_xy,
-                               pgrid.sorted_xy, pgrid.sorted_base, pgrid.sorted_at)
+                               pgrid.sorted_xy, pgrid.sorted_base, pgrid.sorted_at,
+                               pgrid.sorted_cum)
                 concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell,
                                           pgrid.row_prefix, pgrid.sorted_xy, pgrid.sorted_base,
-                                          conc_dirs, conc_spans, obs, i)
+                                          pgrid.sorted_cum, conc_dirs, conc_spans, conc_sums,
+                                          obs, i)
             else:
                 concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder,
-                                     wp.conc_range * wp.conc_range, obs, i)
+                                     wp.conc_range * wp.conc_range, conc_sums, obs, i)
             total = 0.0
             for k in range(N_SECTORS):
                 total += obs[i, OBS_CONC + k]

@@ -3,7 +3,8 @@
 The baseline (``benchmarks/numpy_baseline.py``) shares no stage code with the
 engine's kernels, only the scenario, the start state and the sector tables;
 both start from the same ``Scenario`` and seed. Observations must be equal
-(the goal bearing, computed with ``np.arctan2``, to 1e-12) and a sequence of
+(the goal and concentration bearings, computed with ``np.arctan2``, to 1e-12;
+the counts and the coordinate sums behind the latter exactly) and a sequence of
 commands must give the same poses and pucks as ``World.act``.
 """
 
@@ -26,6 +27,7 @@ from controllers.api import (
     GRIP_PICK,
     MODE_HEADING,
     MODE_VELOCITY,
+    OBS_CONC_BEARING,
     OBS_GOAL_BEARING,
 )
 from swarm.scenario import build_scenario
@@ -36,7 +38,7 @@ OFFSET = R + 0.015  # gripper point: R + r_puck
 
 
 def assert_obs_equal(engine: np.ndarray, base: np.ndarray) -> None:
-    g = OBS_GOAL_BEARING
+    g = [OBS_GOAL_BEARING] + list(range(OBS_CONC_BEARING, OBS_CONC_BEARING + 5))
     np.testing.assert_array_equal(np.delete(engine, g, axis=1), np.delete(base, g, axis=1))
     np.testing.assert_allclose(engine[:, g], base[:, g], rtol=0, atol=1e-12)
 
