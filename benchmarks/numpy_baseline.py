@@ -12,7 +12,7 @@ Python (the baseline measures the step, not a re-implemented controller).
 Stages, per step::
 
     sense  IR bits (walls, other robots), concentration counts C_i and the
-           bearings of their pucks' centroids (whole arena), puck ahead,
+           bearing and distance of their pucks' centroids (whole arena), puck ahead,
            cluster ahead, pose/velocity/time fields
     decide ctrl.decide(obs[i], memory[i], params, seed, i, step, cmd[i])
     track  Kanayama law (MODE_HEADING) or (v, omega) as given, clipped
@@ -54,6 +54,7 @@ from controllers.api import (
     OBS_CLUSTER_AHEAD,
     OBS_CONC,
     OBS_CONC_BEARING,
+    OBS_CONC_DISTANCE,
     OBS_DT,
     OBS_GOAL_BEARING,
     OBS_GOAL_DISTANCE,
@@ -265,8 +266,9 @@ class NumpyWorld:
         return bits
 
     def _concentration(self, obs: np.ndarray) -> None:
-        """Floor pucks per sector, whole arena, normalised (SPEC §1), and the bearing of
-        each sector's centroid from int64 fixed-point coordinate sums (as the engine)."""
+        """Floor pucks per sector, whole arena, normalised (SPEC §1), and the bearing and
+        distance of each sector's centroid from int64 fixed-point coordinate sums (as the
+        engine)."""
         n = self.n_robots
         x = self.xy[:, 0]
         y = self.xy[:, 1]
@@ -313,6 +315,8 @@ class NumpyWorld:
         bearing = np.arctan2(-s[:, None] * dx + c[:, None] * dy, c[:, None] * dx + s[:, None] * dy)
         obs[:, OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS] = np.where(counts > 0.0, bearing,
                                                                          0.0)
+        obs[:, OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS] = np.where(
+            counts > 0.0, np.sqrt(dx * dx + dy * dy), 0.0)
         total = counts[:, 0] + counts[:, 1] + counts[:, 2] + counts[:, 3] + counts[:, 4]
         with np.errstate(invalid="ignore", divide="ignore"):
             obs[:, OBS_CONC:OBS_CONC + N_SECTORS] = np.where(total[:, None] > 0.0,

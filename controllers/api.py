@@ -73,7 +73,8 @@ OBS_SECTOR_HALF = 27     # rad, half-width of one sensor sector
 OBS_GRIP_MODE = 28       # 0: the gripper obeys commands (Tsankova); 1: Beckers' threshold scoop
 OBS_CONC_BEARING = 29    # 5 bearings (rad, relative to the heading) of the centroid of the
 #                          pucks each C_i counts, S1 .. S5; 0 where a sector is empty
-OBS_SIZE = 34
+OBS_CONC_DISTANCE = 34   # 5 distances (m) from the robot's centre to those centroids; 0 if empty
+OBS_SIZE = 39
 
 N_SECTORS = 5
 
@@ -81,9 +82,10 @@ N_SECTORS = 5
 SECTOR_CENTRES = tuple(math.radians(a) for a in (72.0, 36.0, 0.0, -36.0, -72.0))
 
 # ---- optional senses ----------------------------------------------------------
-#: The whole-arena puck-concentration detectors (``OBS_CONC``, and the bearing of the pucks
-#: each sector counts, ``OBS_CONC_BEARING``): the one sense whose cost grows with the
-#: number of pucks (docs/engine.md, "Senses").
+#: The whole-arena puck-concentration detectors (``OBS_CONC``, and the bearing and distance
+#: of the centroid of the pucks each sector counts, ``OBS_CONC_BEARING``,
+#: ``OBS_CONC_DISTANCE``): the one sense whose cost grows with the number of pucks
+#: (docs/engine.md, "Senses").
 SENSE_CONCENTRATION = "concentration"
 #: Senses the engine computes only for controllers that declare them in ``senses``;
 #: the slots of an undeclared sense read 0. Every other slot is always filled.
@@ -253,6 +255,7 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
                 if honour_requests and not int(declared) & int(wanted[r]) & SENSE_BIT_CONCENTRATION:
                     obs[OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
                     obs[OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS] = 0.0
+                    obs[OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS] = 0.0
                 out[:] = np.nan
                 out[CMD_SENSE] = declared   # as the engine does before every call
                 ctrl.decide(obs, memory[r], p, seed, r, step, out)
@@ -289,7 +292,7 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
 
 def _synthetic_obs(obs: np.ndarray, seed: int, robot: int, step: int, rng: Any) -> None:
     """A plausible random observation for the conformance check."""
-    u = [rng.uniform(seed, 250, robot, step, k) for k in range(21)]
+    u = [rng.uniform(seed, 250, robot, step, k) for k in range(26)]
     obs[:] = 0.0
     for i in range(N_SECTORS):
         obs[OBS_IR + i] = 1.0 if u[i] < 0.15 else 0.0
@@ -297,6 +300,7 @@ def _synthetic_obs(obs: np.ndarray, seed: int, robot: int, step: int, rng: Any) 
     obs[OBS_CONC:OBS_CONC + N_SECTORS] = c / c.sum()
     for i in range(N_SECTORS):   # a bearing inside each sector (half-width 18 deg)
         obs[OBS_CONC_BEARING + i] = SECTOR_CENTRES[i] + math.radians(18.0) * (2.0 * u[16 + i] - 1.0)
+        obs[OBS_CONC_DISTANCE + i] = 0.05 + 1.0 * u[21 + i]
     obs[OBS_HOLDING] = 1.0 if u[10] < 0.5 else 0.0
     obs[OBS_PUCK_AHEAD] = float(int(u[11] * 3))
     obs[OBS_CLUSTER_AHEAD] = obs[OBS_PUCK_AHEAD] * (1 + int(u[12] * 5))

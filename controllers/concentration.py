@@ -10,7 +10,8 @@ chapter; SPEC §2.2]:
 4. otherwise steer by the detectors: holding -> head for the sector of maximum
    C_i (drop where pucks are dense), empty -> head for the sector of minimum
    non-zero C_i (pick up where they are sparse). The commanded heading is the
-   chosen sector's centre, fixed as a world heading when chosen and kept for
+   chosen sector's centre (or, with ``steer_to_pucks`` = 1, the bearing of the
+   centroid of its pucks, ``OBS_CONC_BEARING``), fixed as a world heading when chosen and kept for
    ``steer_period_s`` before the detectors are read again (re-reading every
    step makes the robot chase the sector boundaries round in circles: turning
    toward the sparsest sector brings a sparser one in at the edge). Equal
@@ -37,6 +38,7 @@ from controllers.api import (
     GRIP_KEEP,
     GRIP_PICK,
     OBS_CONC,
+    OBS_CONC_BEARING,
     OBS_DT,
     OBS_HOLDING,
     OBS_IR,
@@ -61,6 +63,8 @@ class Params(NamedTuple):
     drop_turn_max_deg: float = 180.0   # deg [default]
     turn_tol_deg: float = 1.0          # deg, an on-the-spot turn ends within this [default]
     steer_period_s: float = 3.0        # s a chosen sector heading is kept [default]
+    steer_to_pucks: float = 0.0        # 1: head for the chosen sector's pucks; 0: its centre
+    #                                    [default]
 
 
 _CRUISE = field_index(Params, "cruise_speed")
@@ -74,6 +78,7 @@ _DROP_MIN = field_index(Params, "drop_turn_min_deg")
 _DROP_MAX = field_index(Params, "drop_turn_max_deg")
 _TURN_TOL = field_index(Params, "turn_tol_deg")
 _STEER_PERIOD = field_index(Params, "steer_period_s")
+_TO_PUCKS = field_index(Params, "steer_to_pucks")
 
 MEM_NEXT_WANDER = mo.MOTION_MEMORY     # step of the next random heading change
 MEM_NEXT_STEER = mo.MOTION_MEMORY + 1  # step from which the detectors are read again
@@ -86,6 +91,9 @@ def validate(p: Params) -> None:
     mo.validate_rule_params("concentration", p)
     if not p.steer_period_s > 0:
         raise ValueError(f"concentration.steer_period_s = {p.steer_period_s!r}: must be > 0 s")
+    if p.steer_to_pucks not in (0.0, 1.0):
+        raise ValueError(f"concentration.steer_to_pucks = {p.steer_to_pucks!r}: must be 0 (the "
+                         "chosen sector's centre) or 1 (the bearing of its pucks)")
 
 
 def init_memory(params: Params, n_robots: int) -> np.ndarray:
@@ -120,8 +128,10 @@ def decide(obs, memory, params, seed, robot, step, out):
         else:
             s = mo.sector_of_min_nonzero(obs, OBS_CONC)
         if s >= 0:
-            # rule 4: head for the chosen sector
-            mo.cruise(memory, theta + mo.sector_centre(s, _SECTOR_STEP))
+            # rule 4: head for the chosen sector (its centre, or its pucks' centroid)
+            b = obs[OBS_CONC_BEARING + s] if params[_TO_PUCKS] != 0.0 else \
+                mo.sector_centre(s, _SECTOR_STEP)
+            mo.cruise(memory, theta + b)
             memory[MEM_NEXT_STEER] = step + max(1, round(params[_STEER_PERIOD] / dt))
             memory[MEM_NEXT_WANDER] = step + max(1, round(params[_WANDER_PERIOD] / dt))
         elif step >= memory[MEM_NEXT_WANDER]:

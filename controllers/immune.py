@@ -30,7 +30,8 @@ goal-following, then straight; back-off has no cross terms and wins by this
 rank while the robot is boxed in. With every antibody at the floor, A11 acts.
 
 Actions: go toward S_i tracks the heading theta + centre(S_i) at
-``cruise_speed`` (MODE_HEADING); turn away creeps at ``avoid_speed`` turning
+``cruise_speed`` (MODE_HEADING; the foraging goal's own heading for the goal's
+sector with ``steer_to_pucks``); turn away creeps at ``avoid_speed`` turning
 at ``avoid_omega`` away from the sector (S1, S2 -> right; S4, S5 -> left; S3
 -> the side with fewer IR bits, else the side drawn when the avoidance
 episode began); straight drives at ``cruise_speed``; back off reverses at
@@ -40,7 +41,14 @@ Foraging goal: the sector is read from the detectors every ``steer_period_s``
 (and after a put-down) and kept as a world heading in between; the goal
 epitope each step is the sector of that heading (behind the robot: S1 or S5).
 Re-reading the detectors every step makes the robot chase sector boundaries
-in circles (see docs/models.md).
+in circles (see docs/models.md). With ``steer_to_pucks`` = 1 [default,
+revised] the goal is the centroid of the chosen sector's pucks
+(``OBS_CONC_BEARING``, ``OBS_CONC_DISTANCE``), kept as a world point that the
+heading re-aims at every step (until within ``goal_reach_m``), and "go toward
+S_i" of the goal's sector tracks that heading itself; with 0 the goal is the
+heading of the sector's centre and every "go toward S_i" tracks its sector's
+centre, which can circle a pile at a wide bearing for ever (each turn stops
+short of it; see docs/models.md).
 
 **Pick-up network** (3 antibodies, 3 epitopes): antigen g = (empty and a puck
 ahead, holding and a puck ahead -- the "two pucks" threshold [seed] --, no
@@ -74,6 +82,8 @@ from controllers.api import (
     MODE_VELOCITY,
     OBS_BLOCKED,
     OBS_CONC,
+    OBS_CONC_BEARING,
+    OBS_CONC_DISTANCE,
     OBS_DT,
     OBS_GOAL_BEARING,
     OBS_GRIP_EVENT,
@@ -82,6 +92,8 @@ from controllers.api import (
     OBS_IR,
     OBS_PUCK_AHEAD,
     OBS_THETA,
+    OBS_X,
+    OBS_Y,
     Controller,
     field_index,
 )
@@ -99,6 +111,10 @@ class Params(NamedTuple):
     backoff_speed: float = 0.05        # m/s, reversing (A12 and after a put-down) [default]
     backoff_omega: float = 1.0         # rad/s, turn rate while backing off (A12) [default]
     steer_period_s: float = 3.0        # s a foraging goal heading is kept [default]
+    steer_to_pucks: float = 1.0        # 1: head for the chosen sector's pucks; 0: its centre
+    #                                    [default, revised]
+    goal_reach_m: float = 0.05         # m from the pucks' centroid at which the robot stops
+    #                                    re-aiming at it and keeps its heading [default]
     # navigator network (Farmer dynamics, SPEC 2.3)
     alpha: float = 20.0                # 1/s, network stimulation/suppression rate [default]
     beta: float = 60.0                 # 1/s, antigen stimulation rate [default]
@@ -142,6 +158,7 @@ _LIMITS = {  # field: (check, valid range)
     "backoff_speed": (_nonneg, ">= 0 m/s"),
     "backoff_omega": (_nonneg, ">= 0 rad/s"),
     "steer_period_s": (_pos, "> 0 s"),
+    "goal_reach_m": (_nonneg, ">= 0 m"),
     "alpha": (_nonneg, ">= 0 1/s"),
     "beta": (_pos, "> 0 1/s"),
     "decay": (_nonneg, ">= 0 1/s"),
@@ -178,6 +195,9 @@ def validate(p: NamedTuple, controller: str = "immune") -> None:
     if not (math.isfinite(p.a_floor) and math.isfinite(p.a_ceiling) and p.a_floor < p.a_ceiling):
         raise ValueError(f"{controller}.a_floor = {p.a_floor!r}: must be < a_ceiling "
                          f"({p.a_ceiling!r})")
+    if p.steer_to_pucks not in (0.0, 1.0):
+        raise ValueError(f"{controller}.steer_to_pucks = {p.steer_to_pucks!r}: must be 0 (the "
+                         "chosen sector's centre) or 1 (the bearing of its pucks)")
     if not 0 <= p.drop_turn_min_deg <= p.drop_turn_max_deg <= 180:
         raise ValueError(f"{controller}.drop_turn_min_deg = {p.drop_turn_min_deg!r}: must satisfy "
                          "0 <= drop_turn_min_deg <= drop_turn_max_deg <= 180 deg")
@@ -190,6 +210,8 @@ _AVOID_W = field_index(Params, "avoid_omega")
 _BACK_V = field_index(Params, "backoff_speed")
 _BACK_W = field_index(Params, "backoff_omega")
 _STEER = field_index(Params, "steer_period_s")
+_TO_PUCKS = field_index(Params, "steer_to_pucks")
+_REACH = field_index(Params, "goal_reach_m")
 _ALPHA = field_index(Params, "alpha")
 _BETA = field_index(Params, "beta")
 _DECAY = field_index(Params, "decay")
@@ -232,7 +254,9 @@ MEM_PICK_WINNER = mo.MOTION_MEMORY + 4     # pick-up antibody acting last step
 MEM_GOAL_SECTOR = mo.MOTION_MEMORY + 5     # goal sector of this step (-1: none)
 MEM_GOAL_BEARING = mo.MOTION_MEMORY + 6    # goal bearing relative to the heading (rad)
 MEM_HAS_FGOAL = mo.MOTION_MEMORY + 7       # 1 if MEM_GOAL_HEADING holds a foraging goal
-NAV = net.layout(N_NAV, N_NAV_EPITOPES, mo.MOTION_MEMORY + 8)
+MEM_GOAL_X = mo.MOTION_MEMORY + 8          # world point of the foraging goal (steer_to_pucks)
+MEM_GOAL_Y = mo.MOTION_MEMORY + 9
+NAV = net.layout(N_NAV, N_NAV_EPITOPES, mo.MOTION_MEMORY + 10)
 PICK = net.layout(N_PICK, N_PICK_EPITOPES, NAV.end)
 N_MEMORY = PICK.end
 
@@ -296,20 +320,37 @@ def init_memory(params: NamedTuple, n_robots: int, n_memory: int = N_MEMORY) -> 
 
 @njit(cache=True, _nrt=False)
 def goal_sense(obs, memory, params, step):
-    """Goal sector (0..4, or -1) and bearing of this step into memory (SPEC 2.3, §3)."""
+    """Goal sector (0..4, or -1) and bearing of this step into memory (SPEC 2.3, §3).
+
+    Foraging: every ``steer_period_s`` (and after a put-down) the detectors choose
+    a sector. With ``steer_to_pucks`` the goal is the centroid of that sector's
+    pucks, a world point the robot re-aims at every step until it is within
+    ``goal_reach_m`` of it (then it keeps its heading); else it is the world
+    heading of the sector's centre.
+    """
     theta = obs[OBS_THETA]
     if obs[OBS_HAS_GOAL] > 0.0:
         b = obs[OBS_GOAL_BEARING]
         memory[MEM_GOAL_BEARING] = b
         memory[MEM_GOAL_SECTOR] = mo.sector_of_bearing(b, _SECTOR_STEP)
         return
+    to_pucks = params[_TO_PUCKS] != 0.0
+    x = obs[OBS_X]
+    y = obs[OBS_Y]
     if step >= memory[MEM_NEXT_STEER]:
         if obs[OBS_HOLDING] > 0.0:
             s = mo.sector_of_max(obs, OBS_CONC)
         else:
             s = mo.sector_of_min_nonzero(obs, OBS_CONC)
         if s >= 0:
-            memory[MEM_GOAL_HEADING] = wrap_angle(theta + mo.sector_centre(s, _SECTOR_STEP))
+            if to_pucks:
+                heading = theta + obs[OBS_CONC_BEARING + s]
+                d = obs[OBS_CONC_DISTANCE + s]
+                memory[MEM_GOAL_X] = x + d * math.cos(heading)
+                memory[MEM_GOAL_Y] = y + d * math.sin(heading)
+            else:
+                heading = theta + mo.sector_centre(s, _SECTOR_STEP)
+            memory[MEM_GOAL_HEADING] = wrap_angle(heading)
             memory[MEM_HAS_FGOAL] = 1.0
         else:
             memory[MEM_HAS_FGOAL] = 0.0
@@ -318,6 +359,11 @@ def goal_sense(obs, memory, params, step):
         memory[MEM_GOAL_SECTOR] = -1.0
         memory[MEM_GOAL_BEARING] = 0.0
         return
+    if to_pucks:
+        dx = memory[MEM_GOAL_X] - x
+        dy = memory[MEM_GOAL_Y] - y
+        if dx * dx + dy * dy > params[_REACH] * params[_REACH]:
+            memory[MEM_GOAL_HEADING] = math.atan2(dy, dx)
     b = wrap_angle(memory[MEM_GOAL_HEADING] - theta)
     memory[MEM_GOAL_BEARING] = b
     memory[MEM_GOAL_SECTOR] = mo.sector_of_bearing(b, _SECTOR_STEP)
@@ -364,7 +410,12 @@ def nav_act(w, obs, memory, params, seed, robot, step, out):
     memory[MEM_WINNER] = w
     if w < AB_AVOID:
         out[CMD_MODE] = MODE_HEADING
-        out[CMD_HEADING] = wrap_angle(theta + mo.sector_centre(w - AB_GO, _SECTOR_STEP))
+        if params[_TO_PUCKS] != 0.0 and memory[MEM_HAS_FGOAL] != 0.0 \
+                and w - AB_GO == memory[MEM_GOAL_SECTOR]:
+            # toward the pucks: the held foraging heading itself, not its sector's centre
+            out[CMD_HEADING] = memory[MEM_GOAL_HEADING]
+        else:
+            out[CMD_HEADING] = wrap_angle(theta + mo.sector_centre(w - AB_GO, _SECTOR_STEP))
         out[CMD_SPEED] = params[_CRUISE]
     elif w < AB_STRAIGHT:
         s = w - AB_AVOID

@@ -28,13 +28,13 @@ A puck lies in sector k when its bearing is in ``(lo_k, hi_k]``:
 deg). A puck under the robot's centre has no bearing and is not counted.
 
 Beside each count, every method sums the world coordinates of the pucks it
-counts, as int64 fixed point (``swarm.kernels.fixed``): integer
-sums are exact in any order, so the centroid of a sector's pucks, and its
-bearing relative to the heading (``OBS_CONC_BEARING``, 0 for an empty sector),
-is the same bit for bit whichever method counted them. The grid method takes
-the sums of whole runs of cells from running sums over the cell-ordered
-positions (``grid.puck_grid_sort``), as it takes counts from the row prefix
-counts.
+counts, as int64 fixed point (``swarm.kernels.fixed``): integer sums are exact
+in any order, so the centroid of a sector's pucks, with its bearing relative to
+the heading and its distance (``OBS_CONC_BEARING``, ``OBS_CONC_DISTANCE``; 0 for
+an empty sector), is the same bit for bit whichever method counted them. The
+grid method takes the sums of whole runs of cells from running sums over the
+cell-ordered positions (``grid.puck_grid_sort``), as it takes counts from the
+row prefix counts.
 """
 
 import math
@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit
 
-from controllers.api import OBS_CONC, OBS_CONC_BEARING
+from controllers.api import OBS_CONC, OBS_CONC_BEARING, OBS_CONC_DISTANCE
 from swarm.kernels.fixed import FIX_UNIT, fixed
 
 N_SECTORS = 5
@@ -52,17 +52,20 @@ APEX_PAD = 1e-6  # m: a row band this close to the robot's y is resolved puck by
 
 @njit(cache=True, _nrt=False)
 def write_bearings(x, y, c, s, sums, out, row):
-    """Bearing (relative to the heading (c, s)) of the centroid of each sector's pucks,
-    from the counts in out[row, OBS_CONC:+5] and the fixed-point sums ``sums (5, 2)``,
-    into out[row, OBS_CONC_BEARING:+5]; 0 for an empty sector."""
+    """Bearing (relative to the heading (c, s)) and distance of the centroid of each
+    sector's pucks, from the counts in out[row, OBS_CONC:+5] and the fixed-point sums
+    ``sums (5, 2)``, into out[row, OBS_CONC_BEARING:+5] and out[row,
+    OBS_CONC_DISTANCE:+5]; 0 for an empty sector."""
     for k in range(N_SECTORS):
         n = out[row, OBS_CONC + k]
         if n > 0.0:
             dx = (sums[k, 0] / n) * FIX_UNIT - x
             dy = (sums[k, 1] / n) * FIX_UNIT - y
             out[row, OBS_CONC_BEARING + k] = math.atan2(-s * dx + c * dy, c * dx + s * dy)
+            out[row, OBS_CONC_DISTANCE + k] = math.sqrt(dx * dx + dy * dy)
         else:
             out[row, OBS_CONC_BEARING + k] = 0.0
+            out[row, OBS_CONC_DISTANCE + k] = 0.0
 
 
 @njit(cache=True, _nrt=False)
@@ -102,8 +105,8 @@ def puck_sector(fx, fy, edges, lookup, tiled):
 @njit(cache=True, _nrt=False)
 def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, sums, out, row):
     """Floor pucks per sector within sqrt(r2) m of (x, y) (r2 = inf: the whole arena,
-    SPEC §1): exact counts into out[row, OBS_CONC:OBS_CONC + 5], their bearings into
-    out[row, OBS_CONC_BEARING:+5] (``sums (5, 2)`` int64 is scratch).
+    SPEC §1): exact counts into out[row, OBS_CONC:OBS_CONC + 5], their centroids'
+    bearings and distances (``write_bearings``) (``sums (5, 2)`` int64 is scratch).
 
     The hot loop is branch-free; the usual case of five sectors that tile the
     front half-plane (six edges) has its edges held in registers.
@@ -217,7 +220,7 @@ def concentration_counts_near(x, y, c, s, edges, lookup, reach, puck_xy, near, n
                               out, row):
     """Floor pucks per sector within ``reach`` m of (x, y) (centre distance), from the
     candidates ``near[:n_near]`` (``grid.pucks_around``), into out[row, OBS_CONC:+5],
-    and their bearings (``sums (5, 2)`` int64 is scratch)."""
+    and their centroids (``sums (5, 2)`` int64 is scratch)."""
     tiled = is_tiled(edges, lookup)
     r2 = reach * reach
     clear_sums(sums)

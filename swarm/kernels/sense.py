@@ -19,6 +19,7 @@ from controllers.api import (
     OBS_CLUSTER_AHEAD,
     OBS_CONC,
     OBS_CONC_BEARING,
+    OBS_CONC_DISTANCE,
     OBS_DT,
     OBS_GOAL_BEARING,
     OBS_GOAL_DISTANCE,
@@ -266,6 +267,7 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
             for k in range(N_SECTORS):
                 obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
                 obs[i, OBS_CONC_BEARING + k] = 0.0
+                obs[i, OBS_CONC_DISTANCE + k] = 0.0
         else:
             # a finite range: the grid's candidates around the robot when the range is
             # small against the arena (or there are many pucks), else all pucks

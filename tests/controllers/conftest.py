@@ -12,6 +12,8 @@ from controllers.api import (
     OBS_BLOCKED,
     OBS_CLUSTER_AHEAD,
     OBS_CONC,
+    OBS_CONC_BEARING,
+    OBS_CONC_DISTANCE,
     OBS_DT,
     OBS_GOAL_BEARING,
     OBS_GOAL_DISTANCE,
@@ -25,15 +27,27 @@ from controllers.api import (
     OBS_THETA,
     OBS_V,
     OBS_V_MAX,
+    OBS_X,
+    OBS_Y,
+    SECTOR_CENTRES,
     params_to_array,
 )
 
 
 def make_obs(ir=(0, 0, 0, 0, 0), conc=(0, 0, 0, 0, 0), holding=0, ahead=0, cluster=None,
-             goal_bearing=None, theta=0.0, v=0.0, blocked=0) -> np.ndarray:
+             goal_bearing=None, theta=0.0, v=0.0, blocked=0, bearings=None, distance=0.5,
+             xy=(0.0, 0.0)) -> np.ndarray:
+    """An observation; the pucks of a sector with C_i > 0 lie ``distance`` m away at
+    ``bearings[i]`` (default: the sector's centre)."""
     o = np.zeros(OBS_SIZE)
     o[OBS_IR:OBS_IR + 5] = ir
     o[OBS_CONC:OBS_CONC + 5] = conc
+    b = SECTOR_CENTRES if bearings is None else bearings
+    for i in range(5):
+        if conc[i] > 0:
+            o[OBS_CONC_BEARING + i] = b[i]
+            o[OBS_CONC_DISTANCE + i] = distance
+    o[OBS_X], o[OBS_Y] = xy
     o[OBS_HOLDING] = holding
     o[OBS_PUCK_AHEAD] = ahead
     o[OBS_CLUSTER_AHEAD] = ahead if cluster is None else cluster

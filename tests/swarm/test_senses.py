@@ -21,6 +21,8 @@ from controllers.api import (
     MODE_HEADING,
     N_SECTORS,
     OBS_CONC,
+    OBS_CONC_BEARING,
+    OBS_CONC_DISTANCE,
     OPTIONAL_SENSES,
     SENSE_BIT_CONCENTRATION,
     Controller,
@@ -30,6 +32,9 @@ from controllers.api import (
 from swarm.run import World
 
 CONC = slice(OBS_CONC, OBS_CONC + N_SECTORS)
+#: every slot of the concentration sense: C_i, the centroids' bearings and distances
+CONC_SENSE = np.r_[CONC, OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS,
+                   OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS]
 
 
 def test_random_walk_declares_no_concentration_sensing():
@@ -56,11 +61,12 @@ def test_an_undeclared_sense_reads_zero_and_the_rest_is_unchanged():
     scen = swarm.canonical_scenario()
     full = World(scen, 5).sense()
     lean = World(scen, 5, frozenset()).sense()
-    assert np.all(lean[:, CONC] == 0.0)
+    assert np.all(lean[:, CONC_SENSE] == 0.0)
     # the canonical robots start inside the 7 x 7 grid: each sees pucks ahead of it
     assert np.allclose(full[:, CONC].sum(axis=1), 1.0)
+    assert np.all(full[:, OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS].max(axis=1) > 0.0)
     rest = np.ones(full.shape[1], bool)
-    rest[CONC] = False
+    rest[CONC_SENSE] = False
     assert np.array_equal(full[:, rest], lean[:, rest])
 
 
