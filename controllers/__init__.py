@@ -5,6 +5,8 @@
 'random_walk'
 """
 
+# First, before any kernel is decorated: the cache keyed by the sources (docs/engine.md).
+import swarm._numba_cache  # noqa: F401  # isort: skip
 from controllers.api import (
     CMD_SIZE,
     DECIDE_SIG,

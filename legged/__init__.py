@@ -5,4 +5,7 @@ Public names: ``legged.ihu`` (modules, networks), ``legged.stages`` (Stage),
 ``legged.robots`` (robot registry). See docs/legged.md.
 """
 
+# First, before any kernel is decorated: the cache keyed by the sources (docs/engine.md).
+import swarm._numba_cache  # noqa: F401
+
 __all__ = ["ga", "genome", "ihu", "robots", "stages"]

@@ -6,6 +6,8 @@
 True
 """
 
+# First, before any kernel is decorated: the cache keyed by the sources (docs/engine.md).
+from swarm import _numba_cache  # noqa: F401  # isort: skip
 from swarm.kernels.rng import derive_seeds
 from swarm.record import Cluster, Records, RunResult, load_trace, save_trace
 from swarm.run import ControllerError, World, run
