@@ -37,8 +37,10 @@ def test_labels_equal_brute_force_connected_components(rows):
 
 
 def test_edges_one_diameter_apart_join_and_a_hair_more_split():
-    # centre distance 0.06 m = edges one puck diameter apart
-    xy = np.array([[0.5, 0.5], [0.5 + 0.06 - 1e-9, 0.5], [0.5 + 0.12 + 1e-9, 0.5]])
+    # centre distance 0.06 m = edges one puck diameter apart: 0.25 -> 0.31 is exactly
+    # 0.06 in floating point (joins); the third is a relative 1e-12 further (splits)
+    assert (0.25 + DIST) - 0.25 == DIST
+    xy = np.array([[0.25, 0.5], [0.25 + DIST, 0.5], [0.25 + DIST + DIST * (1 + 1e-12), 0.5]])
     n, labels, sizes, _ = label(xy, np.full(3, -1))
     assert n == 2 and labels.tolist() == [0, 0, 1]
 
