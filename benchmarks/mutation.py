@@ -361,8 +361,10 @@ def run_mutant(m: Mutant, work: Path, timeout_s: float) -> dict:
         raise RuntimeError(f"{m.path} was not restored")
     status = {"pass": "survived", "fail": "killed", "timeout": "killed",
               "error": "error"}[outcome]
+    killed_by = [ln.split(" - ")[0] for ln in tail.splitlines()
+                 if ln.startswith(("FAILED ", "ERROR "))]
     return {**record, "status": status, "outcome": outcome, "seconds": round(seconds, 1),
-            "output": tail if status != "killed" else tail[-400:]}
+            "killed_by": killed_by, "output": tail if status != "killed" else tail[-400:]}
 
 
 def load_results(path: Path) -> list[dict]:
@@ -397,6 +399,8 @@ def select(args: argparse.Namespace, root: Path = REPO) -> list[Mutant]:
         if args.sample is not None and args.sample < len(pool):
             pool = random.Random(args.seed).sample(pool, args.sample)
         mutants += pool
+    if args.ids:
+        mutants = [m for m in mutants if any(fnmatch.fnmatch(m.id, g) for g in args.ids)]
     return mutants
 
 
@@ -439,6 +443,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--curated", action="store_true", help="the curated mutants")
     ap.add_argument("--generated", action="store_true", help="mutants generated from the core")
     ap.add_argument("--only", nargs="*", help="globs of core files to mutate (generated)")
+    ap.add_argument("--ids", nargs="*", help="globs of mutant ids to keep")
     ap.add_argument("--sample", type=int, help="a random subset of N generated mutants")
     ap.add_argument("--seed", type=int, default=0, help="seed of --sample")
     ap.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, help="seconds per mutant")

@@ -1,9 +1,15 @@
 """Swarm foraging by stigmergy: a numba engine for robots, pucks and clusters.
 
+Four pucks in a 0.5 m arena, gathered by two random walkers into one cluster:
+
 >>> import swarm
->>> result = swarm.run(swarm.canonical_scenario(), "random_walk", seed=1)
->>> result.censored or result.foraging_time_min > 0
-True
+>>> small = swarm.apply_overrides(swarm.canonical_scenario(), [
+...     "arena.width=0.5", "arena.height=0.5", "pucks.grid_rows=2", "pucks.grid_cols=2"])
+>>> result = swarm.run(small, "random_walk", seed=1)
+>>> result.censored, result.foraging_time_min
+(False, 3.0)
+>>> [int(n) for n in result.records.n_clusters]    # clusters at each record (every minute)
+[4, 4, 2, 1]
 """
 
 # First, before any kernel is decorated: the cache keyed by the sources (docs/engine.md).

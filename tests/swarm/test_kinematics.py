@@ -49,14 +49,29 @@ def test_small_angle_series_matches_a_stable_closed_form(v, omega, theta):
     assert np.allclose(xy[0], exact, rtol=0, atol=1e-15)
 
 
-@settings(max_examples=200)
+def kanayama_reference(x, y, theta, x_r, y_r, theta_r, v_r, omega_r, k_x, k_y, k_theta):
+    """Kanayama et al. (1990), eq. (2)-(3), as printed: the posture error is the
+    reference rotated into the robot frame by a 3x3 matrix, theta_e an angle."""
+    rot = np.array([[math.cos(theta), math.sin(theta), 0.0],
+                    [-math.sin(theta), math.cos(theta), 0.0],
+                    [0.0, 0.0, 1.0]])
+    x_e, y_e, theta_e = rot @ np.array([x_r - x, y_r - y, theta_r - theta])
+    return (v_r * math.cos(theta_e) + k_x * x_e,
+            omega_r + v_r * (k_y * y_e + k_theta * math.sin(theta_e)))
+
+
+@settings(max_examples=200, deadline=None)
 @given(st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi),
-       st.floats(-0.05, 0.05), st.floats(-0.05, 0.05))
-def test_kanayama_trig_free_form_equals_the_textbook_form(th, th_r, dx, dy):
-    a = kanayama(0.5, 0.5, th, 0.5 + dx, 0.5 + dy, th_r, 0.1, 0.0, 10.0, 64.0, 16.0)
+       st.floats(-0.05, 0.05), st.floats(-0.05, 0.05), st.floats(-0.1, 0.1),
+       st.floats(-2.0, 2.0))
+def test_both_kanayama_forms_equal_the_printed_law(th, th_r, dx, dy, v_r, w_r):
+    gains = (10.0, 64.0, 16.0)
+    want = kanayama_reference(0.5, 0.5, th, 0.5 + dx, 0.5 + dy, th_r, v_r, w_r, *gains)
+    a = kanayama(0.5, 0.5, th, 0.5 + dx, 0.5 + dy, th_r, v_r, w_r, *gains)
     b = kanayama_cs(0.5, 0.5, math.cos(th), math.sin(th), 0.5 + dx, 0.5 + dy, math.cos(th_r),
-                    math.sin(th_r), 0.1, 0.0, 10.0, 64.0, 16.0)
-    assert np.allclose(a, b, atol=1e-12)
+                    math.sin(th_r), v_r, w_r, *gains)
+    assert np.allclose(a, want, rtol=0, atol=1e-12)
+    assert np.allclose(b, want, rtol=0, atol=1e-12)
 
 
 def test_kanayama_hand_computed_case():
@@ -64,6 +79,18 @@ def test_kanayama_hand_computed_case():
     v, w = kanayama(0.0, 0.0, 0.0, 0.01, 0.01, math.pi / 6, 0.1, 0.0, 10.0, 64.0, 16.0)
     assert math.isclose(v, 0.1 * math.cos(math.pi / 6) + 10.0 * 0.01)
     assert math.isclose(w, 0.1 * (64.0 * 0.01 + 16.0 * 0.5))
+
+
+def test_kanayama_hand_computed_case_heading_north():
+    # robot at the origin heading +y (90 deg); reference at (0.01, 0.02) heading 120 deg,
+    # omega_r = 0.3. In the robot frame the reference is 2 cm ahead (x_e = 0.02) and
+    # 1 cm to the right (y_e = -0.01); theta_e = 30 deg.
+    # v = 0.1 cos 30 + 10 * 0.02; omega = 0.3 + 0.1 (64 * -0.01 + 16 sin 30) = 1.036
+    args = (0.0, 0.0, math.pi / 2, 0.01, 0.02, 2 * math.pi / 3, 0.1, 0.3, 10.0, 64.0, 16.0)
+    for v, w in (kanayama(*args), kanayama_cs(0.0, 0.0, 0.0, 1.0, 0.01, 0.02, -0.5,
+                                               math.sqrt(3) / 2, 0.1, 0.3, 10.0, 64.0, 16.0)):
+        assert math.isclose(v, 0.1 * math.sqrt(3) / 2 + 0.2, rel_tol=1e-12)
+        assert math.isclose(w, 1.036, rel_tol=1e-12)
 
 
 @given(st.floats(-100.0, 100.0))
