@@ -26,6 +26,10 @@ BUILTIN = {
 _loaded: dict[str, Any] = {}
 
 
+class PluginError(RuntimeError):
+    """A plugin that cannot be loaded: names the entry point and its distribution."""
+
+
 class UnknownControllerError(KeyError):
     def __str__(self) -> str:  # KeyError quotes its message; show it plain
         return str(self.args[0])
@@ -60,8 +64,25 @@ def get(name: str) -> Any:
             hint = f"did you mean {close[0]!r}? " if close else ""
             raise UnknownControllerError(f"unknown controller {name!r}; {hint}"
                                          f"available: {', '.join(available)}")
-        ctrl = eps[name].load()
+        ctrl = _load_plugin(eps[name])
     _loaded[name] = ctrl
+    return ctrl
+
+
+def _load_plugin(ep: Any) -> Any:
+    """Load an entry point; any failure names the entry point and its distribution."""
+    dist = getattr(ep, "dist", None)
+    origin = f"{dist.name} {dist.version}" if dist is not None else "an unknown distribution"
+    where = f"plugin {ep.name!r} (entry point {ep.value!r} in group {GROUP!r}, from {origin})"
+    try:
+        ctrl = ep.load()
+    except Exception as exc:  # noqa: BLE001 - any import-time failure of foreign code
+        raise PluginError(f"{where} failed to load: {type(exc).__name__}: {exc}") from exc
+    missing = [a for a in ("name", "decide", "init_memory", "make_params")
+               if not hasattr(ctrl, a)]
+    if missing:
+        raise PluginError(f"{where} is not a controller: it lacks {', '.join(missing)} "
+                          "(see docs/plugins.md)")
     return ctrl
 
 

@@ -36,12 +36,14 @@ from swarm.kernels.grip import N_EVENTS, grip_all
 from swarm.kernels.sense import sector_boundaries, sector_geometry, sense_all
 from swarm.params import MODE_BECKERS, WorldParams, steps_per, world_params
 from swarm.record import RecordBuffer, RunResult
-from swarm.scenario import Scenario
+from swarm.scenario import Scenario, ScenarioError
 from swarm.state import initial_state
 from swarm.step import (
     FAULT_MESSAGES,
+    FAULT_RAISED,
     STATUS_FAULT,
     STATUS_GOAL,
+    STATUS_SIZE,
     Scratch,
     build_robot_grid,
     compiled_advance,
@@ -49,6 +51,9 @@ from swarm.step import (
     python_advance,
     track_all,
 )
+
+#: Run seeds are whole numbers in [0, 2**63) (the engine's int64 counters).
+SEED_LIMIT = 2 ** 63
 
 
 class ControllerError(RuntimeError):
@@ -124,7 +129,7 @@ class World:
             conc_dirs=np.zeros((len(edges), 3)),
             conc_spans=np.zeros((len(edges), 2), np.int64),
             events=np.zeros(N_EVENTS, np.int64),
-            status=np.zeros(4, np.int64))
+            status=np.zeros(STATUS_SIZE, np.int64))
         self.scratch.cmd[:, CMD_SENSE] = wp.sense_mask   # step 0: every declared sense
         self.mask_ones = np.ones(n, np.int64)
         self.parent = np.zeros(p, np.int64)
@@ -189,6 +194,17 @@ class World:
         return n_clusters, n_held
 
 
+def check_memory(name: str, memory: np.ndarray, step: int, dt: float) -> None:
+    """Raise ``ControllerError`` if a controller's memory holds a NaN or an infinity
+    (checked at every record: a cheap scan, and the fault is caught within one interval)."""
+    if np.isfinite(memory).all():
+        return
+    robot, slot = (int(v) for v in np.argwhere(~np.isfinite(memory))[0])
+    raise ControllerError(f"controller {name!r}, robot {robot}: memory slot {slot} is "
+                          f"{memory[robot, slot]} at the record of step {step} "
+                          f"(t = {step * dt:.1f} s); controller memory must stay finite")
+
+
 def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed: int = 0,
         controller_params: Any = None) -> RunResult:
     """Simulate until the pucks form one cluster, the goal is reached, or time runs out.
@@ -200,17 +216,23 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     """
     t0 = time.perf_counter()
     scenario = scenario or Scenario()
-    if seed < 0:
-        raise ValueError(f"seed must be >= 0, got {seed}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) \
+            or not 0 <= seed < SEED_LIMIT:
+        raise ValueError(f"seed: {seed!r} is not a whole number in [0, 2**63)")
     ctrl = resolve_controller(controller)
     params = resolve_params(ctrl, controller_params)
     world = World(scenario, seed, senses_of(ctrl))
     wp = world.wp
     n = world.robots.xy.shape[0]
-    memory = own_memory(ctrl.init_memory(params, n))
+    try:
+        memory = own_memory(ctrl.init_memory(params, n))
+    except Exception as exc:  # noqa: BLE001 - the plugin's code, reported with its name
+        raise ControllerError(f"controller {ctrl.name!r}: init_memory raised "
+                              f"{type(exc).__name__}: {exc}") from exc
     if memory.ndim != 2 or memory.shape[0] != n:
         raise ControllerError(f"controller {ctrl.name!r}: init_memory returned shape "
                               f"{memory.shape}, expected ({n}, n_memory)")
+    check_memory(ctrl.name, memory, 0, wp.dt)
     cparams = params_to_array(params)
     total_steps = steps_per(scenario.time.limit_s, wp.dt)
     record_steps = int(wp.record_steps)
@@ -229,14 +251,28 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
         chunk = min(next_record, total_steps) - step
         args = (step, chunk, world.seed, wp, world.robots, world.pucks, world.obst,
                 world.pgrid, world.rgrid, world.scratch, memory, cparams, world.mask_ones)
+        status = world.scratch.status
         if loop is not None:
-            done, raised = loop(ctrl.decide, *args), None
+            try:
+                done, raised = loop(ctrl.decide, *args), None
+            except Exception as exc:  # noqa: BLE001 - raised inside the compiled decide
+                robot, at = int(status[4]), int(status[5])
+                raise ControllerError(
+                    f"controller {ctrl.name!r}, robot {robot}, step {at} "
+                    f"(t = {at * wp.dt:.1f} s) {FAULT_MESSAGES[FAULT_RAISED]}: "
+                    f"{type(exc).__name__}: {exc}") from exc
         else:
             done, raised = python_advance(ctrl.decide, *args)
         step += done
-        status = world.scratch.status
         if status[0] == STATUS_FAULT:
             robot, code, at = int(status[1]), int(status[2]), int(status[3])
+            obs = world.scratch.obs[robot]
+            if raised is None and not np.all(np.isfinite(obs)):
+                bad = [int(k) for k in np.flatnonzero(~np.isfinite(obs))]
+                raise ScenarioError(
+                    f"the world became non-finite at step {at}: robot {robot}'s observation "
+                    f"slots {bad} are not finite (a scenario or engine fault, not the "
+                    f"controller's); check the scenario's values")
             detail = f": {raised!r}" if raised is not None else \
                 f": {world.scratch.cmd[robot].tolist()}"
             raise ControllerError(
@@ -249,6 +285,7 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
             world.record_into(buf, step)
             break
         if step % record_steps == 0 or step == total_steps:
+            check_memory(ctrl.name, memory, step, wp.dt)
             n_clusters, n_held = world.record_into(buf, step)
             finished = has_pucks and n_clusters == 1 and (n_held == 0 or beckers)
     forage = step * wp.dt if finished else math.nan

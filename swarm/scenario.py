@@ -18,9 +18,17 @@ import difflib
 import math
 import sys
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, NamedTuple
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -35,41 +43,129 @@ class ScenarioError(ValueError):
     """A scenario that cannot be built; the message names the key path and the valid range."""
 
 
+# ---- bounds that keep a run feasible (docs/models.md, "Limits") ---------------
+#: m, the longest arena side accepted.
+MAX_ARENA_SIDE = 10_000.0
+#: robots in one scenario.
+MAX_ROBOTS = 1_000_000
+#: pucks in one scenario (any layout).
+MAX_PUCKS = 10_000_000
+#: static obstacles (each robot move tests every one).
+MAX_OBSTACLES = 10_000
+#: tries per robot or puck when placing them at random.
+MAX_PLACEMENT_TRIES = 1_000_000
+#: s, the longest time limit (about 116 days).
+MAX_LIMIT_S = 1.0e7
+#: pucks per puck-grid cell.
+MAX_CELL_CAPACITY = 1 << 16
+#: steps of one run (time.limit_s / time.dt).
+MAX_STEPS = 1.0e9
+#: robot-steps of one run (robots x steps; about 10 h at ~360 ns per robot-step).
+MAX_ROBOT_STEPS = 1.0e11
+#: bytes a run may hold in memory (world, grids and records): 8 GiB.
+MAX_MEMORY_BYTES = 8 * 2 ** 30
+#: nesting depth of a scenario file's tables and arrays.
+MAX_TOML_DEPTH = 16
+#: bytes of a scenario file.
+MAX_TOML_BYTES = 64 * 2 ** 20
+
+
+def _admits_bool(annotation: Any) -> bool:
+    """Whether a field's type accepts a boolean (then ``true`` is not refused)."""
+    if annotation is bool:
+        return True
+    return any(_admits_bool(a) for a in getattr(annotation, "__args__", ()))
+
+
+def _holds_bool(value: Any) -> bool:
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, (list, tuple)):
+        return any(_holds_bool(v) for v in value)
+    return False
+
+
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """A scenario section: unknown keys refused, floats finite, booleans not numbers."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_as_number(cls, value: Any, info: ValidationInfo) -> Any:
+        field = cls.model_fields.get(info.field_name or "")
+        if field is not None and not _admits_bool(field.annotation) and _holds_bool(value):
+            raise ValueError("a boolean is not a valid value here; give a number")
+        return value
 
 
 class Arena(_Section):
-    width: float = Field(1.5, gt=0, description="m [seed]")
-    height: float = Field(1.5, gt=0, description="m [seed]")
+    width: float = Field(1.5, gt=0, le=MAX_ARENA_SIDE, description="m [seed]")
+    height: float = Field(1.5, gt=0, le=MAX_ARENA_SIDE, description="m [seed]")
 
 
 class Robots(_Section):
-    count: int = Field(2, ge=1, description="robots [seed]")
+    count: int = Field(2, ge=1, le=MAX_ROBOTS, description="robots [seed]")
     radius: float = Field(0.036, gt=0, description="m, disc radius R [seed]")
     v_max: float = Field(0.1, gt=0, description="m/s [default]")
     omega_max: float = Field(2.0, gt=0, description="rad/s [default]")
     start_poses: list[Annotated[list[float], Field(min_length=3, max_length=3)]] | None = Field(
         None, description="[[x, y, theta_rad], ...]; random poses when absent [seed]")
-    placement_tries: int = Field(10_000, ge=1, description="tries per robot for a free pose")
+    placement_tries: int = Field(10_000, ge=1, le=MAX_PLACEMENT_TRIES,
+                                 description="tries per robot for a free pose")
 
 
 class Time(_Section):
     dt: float = Field(0.1, gt=0, le=1.0, description="s, step [default]")
-    limit_s: float = Field(8 * 3600.0, gt=0, description="s, a run past it is censored [default]")
-    record_every_s: float = Field(60.0, gt=0, description="s, record interval [seed]")
+    limit_s: float = Field(8 * 3600.0, gt=0, le=MAX_LIMIT_S,
+                           description="s, a run past it is censored [default]")
+    record_every_s: float = Field(60.0, gt=0, le=MAX_LIMIT_S,
+                                  description="s, record interval [seed]")
+
+    @model_validator(mode="after")
+    def _intervals(self) -> Time:
+        if self.record_every_s < self.dt:
+            raise ValueError(f"record_every_s: {self.record_every_s} s is shorter than one "
+                             f"step (time.dt = {self.dt} s); valid: [{self.dt}, {self.limit_s}]")
+        steps = self.limit_s / self.dt
+        if steps > MAX_STEPS:
+            raise ValueError(f"limit_s / dt: {self.limit_s} s / {self.dt} s = {steps:.3g} steps "
+                             f"exceeds the limit of {MAX_STEPS:.3g} steps per run; raise "
+                             "time.dt or lower time.limit_s")
+        return self
 
 
 class Pucks(_Section):
     radius: float = Field(0.015, gt=0, description="m [seed]")
     layout: Literal["grid", "random", "custom"] = Field("grid", description="[seed]: 7x7 grid")
-    grid_rows: int = Field(7, ge=1, description="[seed]")
-    grid_cols: int = Field(7, ge=1, description="[seed]")
+    grid_rows: int = Field(7, ge=1, le=MAX_PUCKS, description="[seed]")
+    grid_cols: int = Field(7, ge=1, le=MAX_PUCKS, description="[seed]")
     grid_spacing: float | None = Field(None, gt=0, description="m; default side/8 [default]")
-    count: int = Field(49, ge=0, description="pucks for the random layout")
+    count: int = Field(49, ge=0, le=MAX_PUCKS, description="pucks for the random layout")
     positions: list[Annotated[list[float], Field(min_length=2, max_length=2)]] | None = Field(
         None, description="[[x, y], ...] for the custom layout")
-    placement_tries: int = Field(10_000, ge=1, description="tries per puck (random layout)")
+    placement_tries: int = Field(10_000, ge=1, le=MAX_PLACEMENT_TRIES,
+                                 description="tries per puck (random layout)")
+
+    @model_validator(mode="after")
+    def _layout_fields(self) -> Pucks:
+        """A field the chosen layout ignores must keep its default (else it is a mistake)."""
+        used = {"grid": {"grid_rows", "grid_cols", "grid_spacing"},
+                "random": {"count", "placement_tries"},
+                "custom": {"positions"}}
+        for name in sorted(set().union(*used.values()) - used[self.layout]):
+            if getattr(self, name) != type(self).model_fields[name].default:
+                users = [lay for lay, fields in used.items() if name in fields]
+                raise ValueError(f"{name}: the {self.layout} layout ignores it (it is used by "
+                                 f"the {users[0]} layout); remove it or set "
+                                 f"pucks.layout = '{users[0]}'")
+        if self.grid_rows * self.grid_cols > MAX_PUCKS:
+            raise ValueError(f"grid_rows x grid_cols: {self.grid_rows * self.grid_cols} pucks "
+                             f"exceed the limit of {MAX_PUCKS}")
+        if self.positions is not None and len(self.positions) > MAX_PUCKS:
+            raise ValueError(f"positions: {len(self.positions)} pucks exceed the limit of "
+                             f"{MAX_PUCKS}")
+        return self
 
 
 class Sensors(_Section):
@@ -129,8 +225,8 @@ class Obstacle(_Section):
 
 class Engine(_Section):
     puck_cell_capacity: int = Field(
-        4, ge=1, description="pucks per grid cell before overflow; a full cell doubles it "
-        "[default: cells hold ~1 puck, piles grow the capacity]")
+        4, ge=1, le=MAX_CELL_CAPACITY, description="pucks per grid cell before overflow; a "
+        "full cell doubles it [default: cells hold ~1 puck, piles grow the capacity]")
     conc_grid_min_pucks: int = Field(
         7_000, ge=0, description="pucks from which concentration uses the grid method (same "
         "counts; faster from ~7,000 pucks here) [default, measured crossover]")
@@ -149,7 +245,7 @@ class Scenario(_Section):
     tracking: Tracking = Tracking()
     clusters: Clusters = Clusters()
     goal: Goal | None = None
-    obstacles: list[Obstacle] = []
+    obstacles: list[Obstacle] = Field([], max_length=MAX_OBSTACLES)
     engine: Engine = Engine()
 
     @model_validator(mode="after")
@@ -159,6 +255,7 @@ class Scenario(_Section):
         if 2 * R >= min(w, h):
             raise ValueError(f"robots.radius: {R} m does not fit the {w} x {h} m arena "
                              f"(needs < {min(w, h) / 2})")
+        check_cost(self)
         r = self.pucks.radius
         pts = puck_layout_points(self)
         if pts is not None and len(pts):
@@ -168,6 +265,13 @@ class Scenario(_Section):
                 i = int(bad[0])
                 raise ValueError(f"pucks: puck {i} at ({x[i]:.4g}, {y[i]:.4g}) lies outside the "
                                  f"arena (centres must be within [{r}, {w - r}] x [{r}, {h - r}])")
+        if self.pucks.layout == "custom" and pts is not None and len(pts) > 1:
+            pair = _overlapping_pair(pts, 2 * r)
+            if pair is not None:
+                i, j = pair
+                raise ValueError(f"pucks.positions: pucks {i} and {j} overlap (centres "
+                                 f"{math.dist(pts[i], pts[j]):.4g} m apart; they must be at "
+                                 f"least one puck diameter, {2 * r} m, apart)")
         if self.robots.start_poses is not None:
             if len(self.robots.start_poses) != self.robots.count:
                 raise ValueError(f"robots.start_poses: {len(self.robots.start_poses)} poses "
@@ -176,6 +280,69 @@ class Scenario(_Section):
             raise ValueError(f"goal: ({self.goal.x}, {self.goal.y}) lies outside the arena "
                              f"[0, {w}] x [0, {h}]")
         return self
+
+
+class Cost(NamedTuple):
+    """What a run of a scenario costs at most: its steps, robot-steps and bytes held."""
+
+    steps: int
+    robot_steps: float
+    memory_bytes: float
+
+
+def puck_count(s: Scenario) -> int:
+    """Pucks of the scenario's layout."""
+    p = s.pucks
+    if p.layout == "grid":
+        return p.grid_rows * p.grid_cols
+    if p.layout == "custom":
+        return len(p.positions or [])
+    return p.count
+
+
+def estimate_cost(s: Scenario) -> Cost:
+    """An upper bound of a run's steps and memory, computed from the scenario alone.
+
+    Memory counts the robot and puck arrays (``swarm.state``), the puck grid (at
+    most one cell per puck, ``engine.puck_cell_capacity`` slots each), the
+    gripper slots (Beckers: threshold - 1 per robot) and every record (poses of
+    all robots and pucks, one record per ``time.record_every_s`` plus the start).
+    """
+    n, p = s.robots.count, puck_count(s)
+    steps = max(1, round(s.time.limit_s / s.time.dt))
+    records = steps / max(1, round(s.time.record_every_s / s.time.dt)) + 2
+    held = s.gripper.beckers_threshold - 1 if s.gripper.mode == "beckers" else 1
+    robot_bytes = n * (8 * 32 + 8 * held)           # ~30 float64/int64 columns + slots
+    puck_bytes = max(p, 1) * (8 * 12 + 4 * s.engine.puck_cell_capacity)
+    record_bytes = records * (n * 4 * 8 + p * (2 * 8 + 3 * 4))
+    return Cost(int(steps), float(steps) * n, float(robot_bytes + puck_bytes + record_bytes))
+
+
+def check_cost(s: Scenario) -> None:
+    """Refuse, with one line, a scenario whose run would exceed the bounds of
+    docs/models.md ("Limits"): ``MAX_STEPS``, ``MAX_ROBOT_STEPS``, ``MAX_MEMORY_BYTES``."""
+    c = estimate_cost(s)
+    if c.robot_steps > MAX_ROBOT_STEPS:
+        raise ValueError(f"run cost: {s.robots.count} robots x {c.steps} steps = "
+                         f"{c.robot_steps:.3g} robot-steps exceed the limit of "
+                         f"{MAX_ROBOT_STEPS:.3g}; lower robots.count or time.limit_s, or "
+                         "raise time.dt")
+    if c.memory_bytes > MAX_MEMORY_BYTES:
+        raise ValueError(f"run cost: about {c.memory_bytes / 2 ** 30:.3g} GiB of memory "
+                         f"exceeds the limit of {MAX_MEMORY_BYTES / 2 ** 30:.3g} GiB; lower "
+                         "robots.count, the pucks, engine.puck_cell_capacity or "
+                         "gripper.beckers_threshold, or raise time.record_every_s")
+
+
+def _overlapping_pair(pts: np.ndarray, min_dist: float) -> tuple[int, int] | None:
+    """The first pair of points closer than ``min_dist`` (a KD-tree: fast for many pucks)."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(pts).query_pairs(min_dist * (1 - 1e-12), output_type="ndarray")
+    if len(pairs) == 0:
+        return None
+    i, j = sorted(map(tuple, pairs.tolist()))[0]
+    return int(i), int(j)
 
 
 def grid_spacing(s: Scenario) -> float:
@@ -236,10 +403,17 @@ def _format_errors(err: ValidationError) -> str:
                 if close else ""
             lines.append(f"{path}: unknown key{hint}; valid keys here: {', '.join(valid)}")
         else:
-            msg = e["msg"].removeprefix("Value error, ")
-            lines.append(f"{path}: {msg}" + (f" (got {e['input']!r})" if "input" in e
-                                             and not isinstance(e["input"], dict) else ""))
-    return "invalid scenario:\n  " + "\n  ".join(lines)
+            msg = " ".join(e["msg"].removeprefix("Value error, ").split())
+            got = ""
+            if "input" in e and not isinstance(e["input"], dict):
+                text = repr(e["input"])
+                got = f" (got {text if len(text) <= 60 else text[:57] + '...'})"
+            first = msg.split(":")[0].split(" ")[0]
+            if loc and e["type"] == "value_error" and first in _fields_at(Scenario, loc + ("",)):
+                lines.append(f"{path}.{msg}" + got)   # a section check naming its field
+            else:
+                lines.append((f"{path}: {msg}" if loc else msg) + got)
+    return "invalid scenario: " + "; ".join(lines)
 
 
 def build_scenario(data: dict[str, Any]) -> Scenario:
@@ -268,18 +442,73 @@ def scenario_to_toml(s: Scenario) -> str:
     return tomli_w.dumps(scenario_to_dict(s))
 
 
-def scenario_from_toml(text: str) -> Scenario:
+def _depth(x: Any) -> int:
+    """Nesting depth of parsed TOML data (a table or an array counts one level)."""
+    if isinstance(x, dict):
+        return 1 + max((_depth(v) for v in x.values()), default=0)
+    if isinstance(x, list):
+        return 1 + max((_depth(v) for v in x), default=0)
+    return 0
+
+
+def _parse_toml(text: str, source: str) -> dict[str, Any]:
+    """TOML text as data, or ``ScenarioError`` naming ``source`` (and the line, where known)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ScenarioError(f"scenario is not valid TOML: {err}") from None
-    return build_scenario(data)
+        raise ScenarioError(f"{source}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: nested deeper than {MAX_TOML_DEPTH} levels "
+                            "(tables and arrays)") from None
+    if _depth(data) > MAX_TOML_DEPTH:
+        raise ScenarioError(f"{source}: nested deeper than {MAX_TOML_DEPTH} levels "
+                            "(tables and arrays)")
+    return data
+
+
+def scenario_from_toml(text: str, source: str = "scenario") -> Scenario:
+    """A scenario from TOML text; errors name ``source`` (a file name)."""
+    data = _parse_toml(text, source)
+    if not data:
+        raise ScenarioError(f"{source}: the scenario is empty (no keys); omit the file to "
+                            "use the canonical task")
+    try:
+        return build_scenario(data)
+    except ScenarioError as err:
+        if source == "scenario":
+            raise
+        raise ScenarioError(f"{source}: {err}") from None
+
+
+def read_scenario_text(path: str | Path) -> str:
+    """A scenario file's text, or ``ScenarioError`` saying why it cannot be read."""
+    path = Path(path)
+    if path.is_dir():
+        raise ScenarioError(f"{path}: is a directory, not a scenario file (.toml)")
+    try:
+        size = path.stat().st_size
+        if size > MAX_TOML_BYTES:
+            raise ScenarioError(f"{path}: {size} bytes; a scenario file holds at most "
+                                f"{MAX_TOML_BYTES} bytes")
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file") from None
+    except OSError as err:
+        raise ScenarioError(f"{path}: cannot read the scenario file: {err.strerror}") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = raw[:err.start].count(b"\n") + 1
+        raise ScenarioError(f"{path}: not a text (UTF-8) file: an invalid byte at line "
+                            f"{line}") from None
 
 
 def _parse_value(text: str) -> Any:
     try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+        return _parse_toml(f"v = {text}", "value")["v"]
+    except ScenarioError as err:
+        if "nested deeper" in str(err):
+            raise ScenarioError(f"override value {text[:40]!r}: {err}") from None
         return text
 
 
@@ -311,7 +540,7 @@ def apply_overrides(s: Scenario, overrides: list[str] | None) -> Scenario:
 
 def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None) -> Scenario:
     """A scenario from a TOML file (defaults when ``path`` is None), then overrides."""
-    s = Scenario() if path is None else scenario_from_toml(Path(path).read_text())
+    s = Scenario() if path is None else scenario_from_toml(read_scenario_text(path), str(path))
     return apply_overrides(s, overrides)
 
 

@@ -5,7 +5,8 @@
     STAGES = ("sense", "decide", "track", "move", "grip")
     for each step:
         sense   robot grid rebuilt; IR bits, C_i, puck ahead ...  kernels/sense.py
-        decide  controller.decide(obs[i], memory[i], ...) -> cmd[i], checked;
+        decide  cmd[i] pre-filled with NaN, then controller.decide(obs[i],
+                memory[i], ...) -> cmd[i], checked (a slot left NaN is a fault);
                 cmd[i, CMD_SENSE] (pre-filled with the declared senses) says
                 which optional senses robot i needs at the next step
         track   MODE_HEADING: Kanayama law -> (v, omega); MODE_VELOCITY: as given;
@@ -67,6 +68,9 @@ STAGES = ("sense", "decide", "track", "move", "grip")
 STATUS_OK = 0
 STATUS_GOAL = 1        # status[1] = robot that reached the goal
 STATUS_FAULT = 2       # status[1] = robot, status[2] = fault code, status[3] = step
+# status[4], status[5]: the robot and step whose decide runs now (set before each call),
+# so an exception raised inside a compiled decide can still be placed
+STATUS_SIZE = 6
 
 FAULT_NONFINITE = 1
 FAULT_MODE = 2
@@ -75,6 +79,7 @@ FAULT_SPEED = 4
 FAULT_OMEGA = 5
 FAULT_RAISED = 6       # Python driver only: decide raised an exception
 FAULT_SENSE = 7
+FAULT_UNWRITTEN = 8    # every command slot still holds the NaN the engine pre-filled
 FAULT_MESSAGES = {
     FAULT_NONFINITE: "returned a non-finite command",
     FAULT_MODE: "returned a mode that is neither MODE_HEADING (0) nor MODE_VELOCITY (1)",
@@ -84,6 +89,8 @@ FAULT_MESSAGES = {
     FAULT_RAISED: "raised an exception",
     FAULT_SENSE: f"returned a sense request that is not a whole number in [0, {SENSE_ALL}] "
                  "(a mask of controllers.api.SENSE_BITS)",
+    FAULT_UNWRITTEN: "wrote no command (out is left as the engine pre-filled it, NaN; decide "
+                     "must fill out in place, not return a new array)",
 }
 
 _TOL = 1.0 + 1e-9
@@ -103,12 +110,18 @@ class Scratch(NamedTuple):
     conc_dirs: np.ndarray    # (B, 3) sector edges in the world frame (concentration)
     conc_spans: np.ndarray   # (B, 2) int64 cell columns those edges cross in a row
     events: np.ndarray       # (N_EVENTS,) int64 cumulative counters
-    status: np.ndarray       # (4,) int64
+    status: np.ndarray       # (STATUS_SIZE,) int64
 
 
 @njit(cache=True, _nrt=False)
 def check_command(out, v_max, omega_max):
     """Fault code of a command (0 if valid)."""
+    unwritten = True
+    for k in range(out.shape[0]):
+        if k != CMD_SENSE and not math.isnan(out[k]):
+            unwritten = False
+    if unwritten:
+        return FAULT_UNWRITTEN
     for k in range(out.shape[0]):
         if not math.isfinite(out[k]):
             return FAULT_NONFINITE
@@ -257,7 +270,11 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
                   robots, pucks, obst, pgrid, rgrid, obs, scratch.ws, scratch.near,
                   scratch.conc_dirs, scratch.conc_spans, cmd)
         for i in range(n):
+            for k in range(cmd.shape[1]):
+                cmd[i, k] = math.nan            # a slot decide does not write is caught
             cmd[i, CMD_SENSE] = wp.sense_mask   # every declared sense, unless decide clears it
+            status[4] = i
+            status[5] = step
             decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])
             f = check_command(cmd[i], wp.v_max, wp.omega_max)
             if f != 0:

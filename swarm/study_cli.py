@@ -130,7 +130,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="swarm")
     add_subcommands(ap.add_subparsers(dest="command", required=True))
     args = ap.parse_args(argv)
-    return args.func(args)
+    from swarm.cli import run_command
+
+    return run_command(args.func, args)   # errors on one line, as under ``swarm``
 
 
 if __name__ == "__main__":
