@@ -40,6 +40,8 @@ class ExecOptions(BaseModel):
     scheduler: str | None = None
     resume: bool = False
     progress: bool = True
+    retry_failed: bool = False
+    run_timeout: float | None = Field(None, ge=0, allow_inf_nan=False)
 
 
 def controller_info(names: Sequence[str], overrides: dict[str, dict] | None = None) -> dict:
@@ -131,7 +133,8 @@ def execute(study: str, out: str | Path, tasks: Sequence[replicates.RunTask], co
     started = time.time()
     report = replicates.run_replicates(out, tasks, executor=opts.executor, workers=opts.workers,
                                        scheduler=opts.scheduler, resume=opts.resume,
-                                       progress=opts.progress)
+                                       progress=opts.progress, retry_failed=opts.retry_failed,
+                                       run_timeout=opts.run_timeout)
     replicates.log_invocation(out, {
         "argv": sys.argv, "executor": opts.executor, "workers": opts.workers,
         "scheduler": opts.scheduler, "resume": opts.resume, "started_unix": round(started, 3),
@@ -207,14 +210,29 @@ def add_exec_arguments(ap: argparse.ArgumentParser) -> None:
                     "--executor dask); without it the dask executor starts a local cluster")
     ap.add_argument("--resume", action="store_true", help="continue an interrupted study in "
                     "--out, skipping finished runs")
+    ap.add_argument("--retry-failed", action="store_true", help="with --resume, run again "
+                    "the runs recorded as failed (error or timeout)")
+    ap.add_argument("--run-timeout", type=float, default=None, metavar="S",
+                    help="wall-clock limit of one run in seconds; a run past it is recorded as "
+                    "status=timeout (default: derived from the scenario's step count on the "
+                    "process and dask executors, none on serial; 0: no limit)")
     ap.add_argument("--smoke", action="store_true", help="tiny, fast version (for CI)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def exec_options(args: argparse.Namespace) -> ExecOptions:
     executor = "dask" if args.scheduler else args.executor
+    if args.run_timeout is not None and not 0 <= args.run_timeout < math.inf:
+        raise ValueError(f"--run-timeout: {args.run_timeout} is not a number of seconds >= 0 "
+                         "(0: no limit)")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers: {args.workers} is not a whole number >= 1")
+    if args.retry_failed and not args.resume:
+        raise ValueError("--retry-failed needs --resume (it retries the failed runs of an "
+                         "existing study folder)")
     return ExecOptions(executor=executor, workers=args.workers, scheduler=args.scheduler,
-                       resume=args.resume, progress=not args.no_progress)
+                       resume=args.resume, progress=not args.no_progress,
+                       retry_failed=args.retry_failed, run_timeout=args.run_timeout)
 
 
 def cli(study_module: Any, name: str, argv: Sequence[str] | None = None) -> int:

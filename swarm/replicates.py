@@ -23,7 +23,9 @@ Layout and why:
   tasks in flight, and ``assemble`` streams file by file.
 - A run that raises is data: its file records ``status = "error"`` and the
   traceback, the other runs go on, and ``resume`` does not retry it (it is
-  deterministic; use ``retry_failed=True`` to try again after a fix).
+  deterministic; use ``retry_failed=True`` to try again after a fix). So is a
+  run whose worker process dies (the cause is recorded) or that runs past its
+  wall-clock limit (``status = "timeout"``).
 - The worker resolves the run function and optional metrics function from
   ``"module:name"`` strings, so a task pickles to any process or Dask worker.
 
@@ -168,10 +170,31 @@ TRACE_FIELDS = ("time_s", "n_clusters", "largest", "n_held", "robot_xy", "robot_
                 "puck_xy", "puck_level", "puck_holder", "puck_cluster")
 
 
-def _error_payload(task: RunTask, error: str) -> dict:
+def _error_payload(task: RunTask, error: str, status: str = "error") -> dict:
     return {"group": task.group, "controller": task.controller, "index": task.index,
-            "seed": task.seed, "status": "error", "error": error,
+            "seed": task.seed, "status": status, "error": error,
             "result": None, "metrics": {}, "timeseries": None, "clusters": None}
+
+
+#: s, the part of the default wall-clock limit of a run that does not grow with it
+#: (process start, imports, a first compilation of the loop or a plugin) [default].
+TIMEOUT_BASE_S = 600.0
+#: s per robot-step and per puck in the default limit: ~50 times the measured cost of
+#: a canonical step (~0.36 us per robot-step) [default].
+TIMEOUT_PER_ROBOT_STEP_S = 20e-6
+TIMEOUT_PER_ROBOT_STEP_PUCK_S = 20e-9
+
+
+def default_run_timeout(task: RunTask) -> float:
+    """The default wall-clock limit of one run, from its scenario's step count: a generous
+    bound (a run that takes longer hangs), never a tight one."""
+    from swarm.scenario import estimate_cost, puck_count
+
+    if not hasattr(task.scenario, "robots"):
+        return TIMEOUT_BASE_S * 6   # not a Scenario (a test's stand-in): one hour
+    cost = estimate_cost(task.scenario)
+    return TIMEOUT_BASE_S + cost.robot_steps * (
+        TIMEOUT_PER_ROBOT_STEP_S + puck_count(task.scenario) * TIMEOUT_PER_ROBOT_STEP_PUCK_S)
 
 
 # ---- files -------------------------------------------------------------------
@@ -254,13 +277,39 @@ def _check_tasks(tasks: Sequence[RunTask]) -> None:
 
 def pending_tasks(out: Path, tasks: Sequence[RunTask], retry_failed: bool = False
                   ) -> list[RunTask]:
-    """The tasks whose run file is missing or unreadable (or failed, if ``retry_failed``)."""
+    """The tasks whose run file is missing or unreadable, whose kept trace is missing or
+    unreadable (the run is redone: it is deterministic), or, with ``retry_failed``,
+    whose run failed (error or timeout)."""
     todo = []
     for t in tasks:
         payload = read_run(run_path(out, t.group, t.index))
-        if payload is None or (retry_failed and payload["status"] != "ok"):
+        if payload is None or (retry_failed and payload["status"] != "ok") or \
+                (payload["status"] == "ok" and t.keep_trace and not _trace_ok(out, t)):
             todo.append(t)
     return todo
+
+
+def _trace_ok(out: Path, t: RunTask) -> bool:
+    try:
+        with np.load(trace_path(out, t.group, t.index)) as z:
+            return all(name in z.files for name in TRACE_FIELDS)
+    except (OSError, ValueError, EOFError):
+        return False
+
+
+def remove_stray_temp_files(out: Path) -> int:
+    """Delete the temporary files a killed study left behind (``.NAME.tmp-PID...``);
+    returns how many."""
+    n = 0
+    for folder in (out, out / RUNS_DIR, out / TRACES_DIR):
+        if not folder.is_dir():
+            continue
+        paths = folder.glob(".*.tmp-*") if folder == out else folder.rglob(".*.tmp-*")
+        for path in paths:
+            if path.is_file():
+                path.unlink(missing_ok=True)
+                n += 1
+    return n
 
 
 def run_replicates(
@@ -273,13 +322,21 @@ def run_replicates(
     resume: bool = False,
     retry_failed: bool = False,
     progress: bool = True,
+    run_timeout: float | None = None,
 ) -> ReplicateReport:
     """Execute ``tasks``, writing each finished run to ``out/runs/`` at once.
 
-    resume: skip runs already on disk; without it an existing ``runs/`` folder
-    with any run in it is refused (use a new folder or resume). A failed run is
-    written with its error and the others continue. ``progress`` shows a tqdm
-    bar (runs done, ETA, failures) on stderr.
+    resume: skip runs already on disk (failed ones too, unless ``retry_failed``),
+    delete stray temporary files and redo runs whose kept trace is missing;
+    without it an existing ``runs/`` folder with any run in it is refused (use a
+    new folder or resume). A failed run is written with its error and the others
+    continue: on the process and Dask executors that includes a run whose worker
+    process dies (``status = "error"`` with the cause) and one that runs past
+    its wall-clock limit (``status = "timeout"``). run_timeout: seconds per run;
+    None: ``default_run_timeout`` on the process and Dask executors and no limit
+    on the serial one; 0: no limit. A limit on the serial executor runs the
+    tasks one at a time in an isolated worker process. ``progress`` shows a
+    tqdm bar (runs done, ETA, failures) on stderr.
     """
     check_executor(executor, workers)
     _check_tasks(tasks)
@@ -288,18 +345,29 @@ def run_replicates(
     if not resume and runs_dir.exists() and any(runs_dir.rglob("*.json")):
         raise FileExistsError(f"{runs_dir} already holds runs; pass resume=True (--resume) "
                               "to continue that study, or choose a new output folder")
+    if run_timeout is not None and (isinstance(run_timeout, bool) or
+                                    not 0 <= run_timeout < math.inf):
+        raise ValueError(f"run_timeout must be a number of seconds >= 0 (0: no limit), got "
+                         f"{run_timeout!r}")
+    if resume:
+        remove_stray_temp_files(out)
     todo = pending_tasks(out, tasks, retry_failed) if resume else list(tasks)
+    if run_timeout is None:
+        timeout = None if executor == "serial" else default_run_timeout
+    else:
+        timeout = run_timeout or None
     report = ReplicateReport(n_tasks=len(tasks), n_skipped=len(tasks) - len(todo))
     t0 = time.perf_counter()
     bar = _progress_bar(len(tasks), report.n_skipped, progress)
     try:
         for outcome in map_tasks(execute_task, todo, executor=executor, workers=workers,
-                                 scheduler=scheduler):
+                                 scheduler=scheduler, timeout=timeout):
             task = todo[outcome.index]
             if outcome.ok:
                 payload = outcome.value
             else:
-                payload = _error_payload(task, outcome.error)
+                payload = _error_payload(task, outcome.error,
+                                         "timeout" if outcome.timed_out else "error")
                 report.n_failed += 1
                 report.failures.append((task.group, task.index,
                                         _last_line(outcome.error)))

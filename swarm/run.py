@@ -196,7 +196,8 @@ class World:
 
 def check_memory(name: str, memory: np.ndarray, step: int, dt: float) -> None:
     """Raise ``ControllerError`` if a controller's memory holds a NaN or an infinity
-    (checked at every record: a cheap scan, and the fault is caught within one interval)."""
+    (checked at every record after the first step: a cheap scan that catches the fault
+    within one interval; ``init_memory`` may use NaN as a "not yet set" mark)."""
     if np.isfinite(memory).all():
         return
     robot, slot = (int(v) for v in np.argwhere(~np.isfinite(memory))[0])
@@ -232,7 +233,6 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     if memory.ndim != 2 or memory.shape[0] != n:
         raise ControllerError(f"controller {ctrl.name!r}: init_memory returned shape "
                               f"{memory.shape}, expected ({n}, n_memory)")
-    check_memory(ctrl.name, memory, 0, wp.dt)
     cparams = params_to_array(params)
     total_steps = steps_per(scenario.time.limit_s, wp.dt)
     record_steps = int(wp.record_steps)
