@@ -221,11 +221,15 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
     its shape and stays finite, and that two passes with the same seed agree
     bit for bit, and that its commands do not change when an optional sense
     reads 0 wherever the engine would not compute it (left out of ``senses``, or
-    not requested by the robot's previous ``out[CMD_SENSE]``). Raises
-    ``AssertionError`` with what is wrong.
+    not requested by the robot's previous ``out[CMD_SENSE]``). Before all that, a
+    compiled ``decide`` recompiled with numba's bounds checking runs in a short
+    live episode (``check_bounds``). Raises ``AssertionError`` with what is wrong.
     """
     from swarm.kernels import rng
 
+    # first, with bounds checking: a write past ``out`` must be caught before the
+    # unchecked passes below could corrupt memory with it
+    check_bounds(ctrl, n_robots=n_robots, n_steps=min(n_steps, 100), seed=seed)
     params = ctrl.make_params()
     p = params_to_array(params)
 
@@ -281,6 +285,52 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
             ("at a step its previous command did not request it for (out[CMD_SENSE]); keep "
              "its bit set when the next step may read it")
         raise AssertionError(f"{ctrl.name}: decide reads concentration, {why}")
+
+
+def bounds_checked_decide(ctrl: Any) -> Any:
+    """``ctrl.decide`` recompiled with numba's bounds checking (an index past an array,
+    e.g. a write past the command row, raises ``IndexError`` instead of corrupting
+    memory); None for a Python controller (Python checks every index itself). The
+    helpers it calls keep their own compilation; set ``NUMBA_BOUNDSCHECK=1`` before
+    starting Python to check those too."""
+    py_func = getattr(ctrl.decide, "py_func", None)
+    if not getattr(ctrl, "compiled", True) or py_func is None:
+        return None
+    from numba import njit
+
+    return njit(DECIDE_SIG, boundscheck=True)(py_func)
+
+
+def check_bounds(ctrl: Any, n_robots: int = 3, n_steps: int = 100, seed: int = 7) -> None:
+    """Run the controller's bounds-checked ``decide`` in a short live episode of the
+    canonical task (observations from the engine's own sensing, commands applied by its
+    own stages); ``AssertionError`` naming robot and step on an out-of-bounds index."""
+    decide = bounds_checked_decide(ctrl)
+    if decide is None:
+        return
+    from swarm.run import World
+    from swarm.scenario import Scenario, apply_overrides
+
+    params = ctrl.make_params()
+    p = params_to_array(params)
+    scen = apply_overrides(Scenario(), [f"robots.count={n_robots}"])
+    world = World(scen, seed, check_senses(ctrl.name, getattr(ctrl, "senses", OPTIONAL_SENSES)))
+    memory = np.array(ctrl.init_memory(params, n_robots), dtype=np.float64, order="C")
+    cmd = np.empty((n_robots, CMD_SIZE))
+    for step in range(n_steps):
+        obs = world.sense(step)
+        for r in range(n_robots):
+            cmd[r] = np.nan
+            cmd[r, CMD_SENSE] = world.wp.sense_mask
+            try:
+                decide(obs[r], memory[r], p, seed, r, step, cmd[r])
+            except IndexError as exc:
+                raise AssertionError(f"{ctrl.name}: decide indexes past an array at robot "
+                                     f"{r}, step {step} (numba bounds check: {exc}); in a "
+                                     "run this corrupts memory") from exc
+        if not np.all(np.isfinite(cmd)):
+            return   # an invalid command: the checks above report it; nothing to apply
+        world.act(cmd)
 
 
 def _synthetic_obs(obs: np.ndarray, seed: int, robot: int, step: int, rng: Any) -> None:

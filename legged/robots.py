@@ -2,15 +2,21 @@
 
 A robot module implements the interface of docs/legged.md §1 (``NAME``,
 ``PROTOCOLS``, ``build_network``, ``stages``, ``evaluate``, ``replay``).
-``get`` also accepts a dotted module path, so a robot outside this package
-can be used without registering it.
+A robot outside this package registers an entry point in the group
+``legged.robots`` (name = the robot's name, value = its module). ``get`` never
+imports a module named by its argument: names come from files (``champion.json``,
+checkpoints), and a file must not choose which code runs (docs/trust.md).
 """
 
 from __future__ import annotations
 
 import difflib
 import importlib
+from importlib.metadata import entry_points
 from types import ModuleType
+
+#: Entry-point group of robots installed by other distributions.
+GROUP = "legged.robots"
 
 ROBOTS: dict[str, str] = {
     "khepera": "legged.khepera.robot",
@@ -21,19 +27,26 @@ ROBOTS: dict[str, str] = {
 REQUIRED = ("NAME", "PROTOCOLS", "build_network", "stages", "evaluate", "replay")
 
 
+def _plugins() -> dict[str, str]:
+    return {ep.name: ep.value for ep in entry_points(group=GROUP) if ep.name not in ROBOTS}
+
+
 def names() -> list[str]:
-    """Registered robot names."""
-    return sorted(ROBOTS)
+    """Registered robot names (built-in and entry points)."""
+    return sorted({*ROBOTS, *_plugins()})
 
 
 def get(name: str) -> ModuleType:
-    """The robot module registered as ``name`` (or the module at dotted path ``name``)."""
+    """The robot module registered as ``name`` (built-in or entry point; never a path)."""
+    if not isinstance(name, str):
+        raise ValueError(f"robot name must be a string, got {name!r}")
+    plugins = _plugins() if name not in ROBOTS else {}
     if name in ROBOTS:
         path = ROBOTS[name]
-    elif "." in name:
-        path = name
+    elif name in plugins:
+        path = plugins[name].partition(":")[0]
     else:
-        close = difflib.get_close_matches(name, ROBOTS, n=1)
+        close = difflib.get_close_matches(str(name), names(), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         raise ValueError(f"unknown robot {name!r} (known: {', '.join(names())}){hint}")
     try:

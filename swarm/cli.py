@@ -3,6 +3,7 @@ and (through ``swarm.study_cli``) run studies, redraw plots, animate runs.
 
     swarm run [SCENARIO.toml] --controller NAME --seed N [--set k=v ...] --out DIR
     swarm controllers
+    swarm check-controller NAME
     swarm show-config [SCENARIO.toml] [--set k=v ...]
     swarm study NAME [options] | swarm plot DIR | swarm animate ...
 """
@@ -55,7 +56,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         check_out_dir(args.out, args.force)
     scenario = swarm.load_scenario(args.scenario, args.overrides)
     params = dict(_parse_kv(args.param)) if args.param else None
-    result = swarm.run(scenario, args.controller, seed=args.seed, controller_params=params)
+    if args.run_timeout is None:
+        result = swarm.run(scenario, args.controller, seed=args.seed, controller_params=params)
+    else:
+        result = isolated_run(scenario, args.controller, args.seed, params, args.run_timeout)
     if result.records.puck_xy.shape[1] == 0 and result.scenario.goal is None:
         print(f"no pucks and no goal: nothing to forage; ran to the time limit "
               f"({scenario.time.limit_s / 60:.1f} min)")
@@ -72,6 +76,30 @@ def cmd_run(args: argparse.Namespace) -> int:
         swarm.save_trace(result, args.out)
         print(f"trace written to {args.out}")
     return 0
+
+
+def isolated_run(scenario: Any, controller: str, seed: int, params: dict | None,
+                 timeout: float) -> Any:
+    """``swarm.run`` in an isolated worker process: a controller that kills its process
+    or runs past ``timeout`` seconds (0: no limit) becomes a one-line ``ControllerError``."""
+    import math
+
+    from swarm.run import ControllerError, run_outcome
+    from swarm.worker import TaskTimeout, Worker, WorkerDied
+
+    if not 0 <= timeout < math.inf:
+        raise ValueError(f"--run-timeout: {timeout} is not a number of seconds >= 0")
+    worker = Worker()
+    try:
+        outcome = worker.call(run_outcome, scenario, controller, seed, params,
+                              timeout=timeout or None)
+    except (WorkerDied, TaskTimeout) as exc:
+        raise ControllerError(f"controller {controller!r}, seed {seed}: {exc}") from None
+    finally:
+        worker.close()
+    if isinstance(outcome, BaseException):
+        raise outcome
+    return outcome
 
 
 def _parse_kv(items: list[str]) -> list[tuple[str, float]]:
@@ -100,6 +128,21 @@ def cmd_controllers(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_check_controller(args: argparse.Namespace) -> int:
+    from controllers import registry
+    from controllers.api import check_controller
+
+    ctrl = registry.get(args.name)
+    try:
+        check_controller(ctrl)
+    except AssertionError as exc:
+        print(f"swarm: check failed: {one_line(exc)}", file=sys.stderr)
+        return 2
+    print(f"{args.name}: passes the controller checks (shapes, finite commands and memory, "
+          "valid modes, determinism, senses, bounds)")
+    return 0
+
+
 def cmd_show_config(args: argparse.Namespace) -> int:
     import swarm
 
@@ -123,10 +166,18 @@ def build_parser() -> argparse.ArgumentParser:
                    "(new or empty)")
     p.add_argument("--force", action="store_true", help="overwrite the trace in a non-empty "
                    "--out folder")
+    p.add_argument("--run-timeout", type=float, default=None, metavar="S",
+                   help="run in an isolated worker process, stopped after S seconds (0: no "
+                   "limit): a controller that crashes or hangs its process is reported")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("controllers", help="list the available controllers")
     p.set_defaults(func=cmd_controllers)
+
+    p = sub.add_parser("check-controller", help="run the conformance checks of a controller "
+                       "(docs/plugins.md), numba bounds checking included")
+    p.add_argument("name", help="controller name (built-in or plugin)")
+    p.set_defaults(func=cmd_check_controller)
 
     p = sub.add_parser("show-config", help="print the full scenario as TOML")
     _add_scenario_args(p)

@@ -300,3 +300,16 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
                         (int(e) for e in world.scratch.events), strict=True),
                     puck_grid_growths=world.grid_growths),
         records=buf.freeze(), wall_time_s=time.perf_counter() - t0, versions=versions())
+
+
+def run_outcome(scenario: Scenario, controller: Any, seed: int,
+                controller_params: Any = None) -> RunResult | Exception:
+    """``run``'s result, or the exception it raised, returned rather than raised (for an
+    isolated worker process, ``swarm.worker``: the caller re-raises it). Defined here so
+    that loading it in a fresh worker imports the engine before the run's clock starts."""
+    try:
+        return run(scenario, controller, seed=seed, controller_params=controller_params)
+    except Exception as exc:  # noqa: BLE001 - re-raised by the caller
+        exc.__traceback__ = None
+        exc.__cause__ = None
+        return exc

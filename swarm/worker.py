@@ -24,7 +24,7 @@ from collections.abc import Callable
 from typing import Any
 
 _HEADER = struct.Struct("<Q")
-_STARTED, _DONE = "started", "done"
+_STARTED, _DONE, _FAILED = "started", "done", "failed"
 #: s a fresh worker may take to import what a task needs before the task's clock starts.
 STARTUP_LIMIT_S = 300.0
 
@@ -115,6 +115,9 @@ class Worker:
         if kind == _STARTED:
             self.started, self.running = time.monotonic(), True
             return False, None
+        if kind == _FAILED:
+            self.busy, self.running = None, False
+            raise WorkerDied(f"the worker process could not load the task ({value})")
         self.busy, self.running = None, False
         return True, value
 
@@ -188,6 +191,9 @@ def _child(fd_in: int, fd_out: int) -> None:
             fn, args = _read_msg(fd_in)
         except EOFError:
             return
+        except Exception as exc:  # noqa: BLE001 - e.g. the task's module cannot be imported
+            _write_msg(fd_out, (_FAILED, f"{type(exc).__name__}: {exc}"))
+            continue
         _write_msg(fd_out, (_STARTED, None))
         _write_msg(fd_out, (_DONE, fn(*args)))
 
