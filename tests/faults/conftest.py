@@ -42,4 +42,23 @@ def plugins(plugin_site, monkeypatch):
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
         [str(plugin_site), str(HERE), str(ROOT), os.environ.get("PYTHONPATH", "")]))
     monkeypatch.setattr(registry, "_loaded", {})
+    _warm_caches()
     yield plugin_site
+
+
+_warm = []
+
+
+def _warm_caches() -> None:
+    """Compile (and cache on disk) the step loop and the plugins once, here, so that the
+    short wall-clock limits of the tests time the runs, not a first compilation."""
+    if _warm:
+        return
+    import swarm
+    from controllers import registry
+
+    scen = swarm.apply_overrides(swarm.canonical_scenario(), ["time.limit_s=1"])
+    swarm.run(scen, registry.get("good"), seed=0)
+    for name in ("raises", "nan", "bad_memory", "past_out"):
+        registry.get(name)
+    _warm.append(True)

@@ -90,10 +90,10 @@ def test_a_study_records_every_faulty_run_and_finishes(plugins, tmp_path, execut
              for name in STUDY]
     report = replicates.run_replicates(tmp_path, tasks, executor=executor, workers=2,
                                        run_timeout=10.0, progress=False)
-    assert report.n_done == len(STUDY) and report.n_failed == len(STUDY) - 1
+    assert report.n_done == len(STUDY) and report.n_failed == len(STUDY) - 1, report
     for name, (status, phrase) in EXPECTED.items():
         payload = json.loads(replicates.run_path(tmp_path, name, 0).read_text())
-        assert payload["status"] == status, (name, payload["error"])
+        assert payload["status"] == status, (name, payload["error"], report)
         if phrase:
             assert phrase in payload["error"], (name, payload["error"])
     replicates.assemble(tmp_path, tasks)   # the tables are written with the failures in them
