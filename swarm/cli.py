@@ -92,7 +92,7 @@ def isolated_run(scenario: Any, controller: str, seed: int, params: dict | None,
     worker = Worker()
     try:
         outcome = worker.call(run_outcome, scenario, controller, seed, params,
-                              timeout=timeout or None)
+                              timeout=timeout or None, deferred_start=True)
     except (WorkerDied, TaskTimeout) as exc:
         raise ControllerError(f"controller {controller!r}, seed {seed}: {exc}") from None
     finally:

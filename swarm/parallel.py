@@ -91,7 +91,9 @@ def map_tasks(
     process and Dask executors every task runs in an isolated worker process: a
     task that kills its process becomes a failed outcome naming the cause, and a
     fresh worker takes the next task. ``timeout`` (seconds, or a function of the
-    task) stops a task that runs longer (``timed_out``); the serial executor
+    task) stops a task that runs longer (``timed_out``), counted from when the
+    task begins, or, if ``fn.reports_start`` is true, from when ``fn`` calls
+    ``swarm.worker.report_start()`` (after its loading); the serial executor
     runs in this process and honours it by running the tasks in one isolated
     worker when it is given.
     """
@@ -144,7 +146,8 @@ def _map_process(fn: Callable[[Any], Any], indexed: list, n: int,
                     pool.append(worker)
                 i, task = nxt
                 limits[i] = _limit(timeout, task)
-                worker.submit(i, _call, fn, i, task)
+                worker.submit(i, _call, fn, i, task,
+                              deferred_start=getattr(fn, "reports_start", False))
                 running += 1
             if running == 0:
                 return
@@ -196,7 +199,8 @@ def _call_isolated(fn: Callable[[Any], Any], index: int, task: Any,
     if worker is None or worker.proc.poll() is not None:
         worker = _thread_worker.worker = Worker()
     try:
-        return worker.call(_call, fn, index, task, timeout=limit)
+        return worker.call(_call, fn, index, task, timeout=limit,
+                           deferred_start=getattr(fn, "reports_start", False))
     except TaskTimeout as exc:
         _thread_worker.worker = None
         return Outcome(index, error=str(exc), timed_out=True)

@@ -132,7 +132,14 @@ def execute_task(task: RunTask) -> dict:
     Module-level so every executor can pickle it; exceptions propagate and
     become a failed ``Outcome`` in ``map_tasks``.
     """
+    from swarm.worker import report_start
+
     run = resolve(task.run_fn)
+    if task.run_fn == "swarm:run":
+        from controllers import registry
+
+        registry.get(task.controller)   # a plugin's import is loading, not the run
+    report_start()                      # the run's wall-clock limit starts here
     res = run(task.scenario, task.controller, seed=task.seed,
               controller_params=task.controller_params)
     rec = res.records
@@ -164,6 +171,9 @@ def execute_task(task: RunTask) -> dict:
     if task.keep_trace:
         payload["trace"] = {name: np.asarray(getattr(rec, name)) for name in TRACE_FIELDS}
     return payload
+
+
+execute_task.reports_start = True   # type: ignore[attr-defined] - see map_tasks
 
 
 TRACE_FIELDS = ("time_s", "n_clusters", "largest", "n_held", "robot_xy", "robot_theta",

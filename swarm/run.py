@@ -307,9 +307,16 @@ def run_outcome(scenario: Scenario, controller: Any, seed: int,
     """``run``'s result, or the exception it raised, returned rather than raised (for an
     isolated worker process, ``swarm.worker``: the caller re-raises it). Defined here so
     that loading it in a fresh worker imports the engine before the run's clock starts."""
+    from swarm.worker import report_start
+
     try:
-        return run(scenario, controller, seed=seed, controller_params=controller_params)
+        ctrl = resolve_controller(controller)   # a plugin's import is loading, not the run
+        report_start()
+        return run(scenario, ctrl, seed=seed, controller_params=controller_params)
     except Exception as exc:  # noqa: BLE001 - re-raised by the caller
         exc.__traceback__ = None
         exc.__cause__ = None
         return exc
+
+
+run_outcome.reports_start = True   # type: ignore[attr-defined] - see swarm.worker

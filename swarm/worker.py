@@ -95,11 +95,14 @@ class Worker:
     def fileno(self) -> int:
         return self._from_child
 
-    def submit(self, tag: Any, fn: Callable[..., Any], *args: Any) -> None:
-        """Send a call; its result comes back through ``result``."""
+    def submit(self, tag: Any, fn: Callable[..., Any], *args: Any,
+               deferred_start: bool = False) -> None:
+        """Send a call; its messages come back through ``receive``. With
+        ``deferred_start`` the call's clock starts when it calls ``report_start``
+        (after its own imports and loading), else when the child begins it."""
         self.busy, self.started, self.running = tag, time.monotonic(), False
         try:
-            _write_msg(self._to_child, (fn, args))
+            _write_msg(self._to_child, (fn, args, deferred_start))
         except (BrokenPipeError, OSError):
             pass   # the child is gone: ``result`` reports it
 
@@ -164,10 +167,11 @@ class Worker:
                 self.proc.kill()
                 self.proc.wait()
 
-    def call(self, fn: Callable[..., Any], *args: Any, timeout: float | None = None) -> Any:
+    def call(self, fn: Callable[..., Any], *args: Any, timeout: float | None = None,
+             deferred_start: bool = False) -> Any:
         """``fn(*args)`` in the child, waiting at most ``timeout`` seconds; raises
         ``WorkerDied`` or ``TaskTimeout`` (the worker is then unusable)."""
-        self.submit(None, fn, *args)
+        self.submit(None, fn, *args, deferred_start=deferred_start)
         while True:
             wait = self.deadline(timeout) - time.monotonic()
             ready, _, _ = select.select([self._from_child], [], [],
@@ -184,18 +188,38 @@ def timeout_message(limit: float | None) -> str:
     return f"the run exceeded its wall-clock limit of {limit:g} s and was stopped"
 
 
+#: In a worker process: the pipe on which the running task's start is still to be
+#: reported (empty once reported, and outside workers).
+_start_pending: list[int] = []
+
+
+def report_start() -> None:
+    """Start the running task's wall-clock limit now: a task submitted with
+    ``deferred_start`` calls it once its imports and loading are done. Does nothing
+    outside a worker process or when already reported."""
+    if _start_pending:
+        _write_msg(_start_pending.pop(), (_STARTED, None))
+
+
 def _child(fd_in: int, fd_out: int) -> None:
     sys.path[:] = _read_msg(fd_in)
+    import importlib
+
+    module = importlib.import_module("swarm.worker")   # the one tasks see (not __main__)
     while True:
         try:
-            fn, args = _read_msg(fd_in)
+            fn, args, deferred = _read_msg(fd_in)
         except EOFError:
             return
         except Exception as exc:  # noqa: BLE001 - e.g. the task's module cannot be imported
             _write_msg(fd_out, (_FAILED, f"{type(exc).__name__}: {exc}"))
             continue
-        _write_msg(fd_out, (_STARTED, None))
-        _write_msg(fd_out, (_DONE, fn(*args)))
+        module._start_pending[:] = [fd_out]
+        if not deferred:
+            module.report_start()
+        value = fn(*args)
+        module.report_start()   # a task that never reported it
+        _write_msg(fd_out, (_DONE, value))
 
 
 if __name__ == "__main__":
