@@ -1,7 +1,8 @@
-"""What every study shares: options, the manifest, executing tasks, verdict wording.
+"""What the project's studies share: verdict wording, summary tables, censoring notes.
 
 A study module defines its question, constants and scenarios, builds a list
-of ``swarm.replicates.RunTask``, and hands them to ``execute``; then it
+of ``swarm.replicates.RunTask``, and hands them to ``swarm.study.execute``
+(re-exported here with ``ExecOptions``); then it
 summarises and plots from the files of the study folder only, so that
 ``swarm plot DIR`` redraws the same figures and the summary's verdicts follow
 from numbers that are in the folder.
@@ -9,19 +10,14 @@ from numbers that are in the folder.
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import sys
-import time
 from collections.abc import Sequence
-from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from swarm.study import ExecOptions, code_line, execute, read_manifest
 
-from swarm import replicates
-from swarm.parallel import EXECUTORS
+__all__ = ["ExecOptions", "code_line", "execute", "read_manifest"]
 
 #: Verdict words of the SPEC §7 claim lines.
 SUPPORTED = "SUPPORTED"
@@ -30,123 +26,10 @@ CONTRADICTED = "CONTRADICTED"    # the data show the opposite, significantly
 ALPHA = 0.05                     # significance level after Holm correction [default]
 
 
-class ExecOptions(BaseModel):
-    """How to execute a study; never part of its results."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    executor: Literal["serial", "process", "dask"] = "process"
-    workers: int | None = Field(None, ge=1)
-    scheduler: str | None = None
-    resume: bool = False
-    progress: bool = True
-
-
-def controller_info(names: Sequence[str], overrides: dict[str, dict] | None = None) -> dict:
-    """Name, description, parameters and package version of each controller (for the manifest).
-
-    A name the registry does not know (a test's fake) is recorded as unknown.
-    """
-    info = {}
-    try:
-        from controllers import registry
-    except ImportError:  # pragma: no cover - issue 3 not landed
-        registry = None
-    for name in dict.fromkeys(names):
-        entry: dict[str, Any] = {"name": name, "overrides": (overrides or {}).get(name) or {}}
-        try:
-            ctrl = registry.get(name)
-        except Exception as exc:  # noqa: BLE001 - unknown names are recorded, not fatal here
-            entry["error"] = f"{type(exc).__name__}: {exc}"
-            info[name] = entry
-            continue
-        try:
-            params = ctrl.make_params(**entry["overrides"])
-            entry["params"] = {k: _plain(v) for k, v in params._asdict().items()}
-        except Exception as exc:  # noqa: BLE001
-            entry["params_error"] = str(exc)
-        entry["description"] = getattr(ctrl, "description", "")
-        fn = getattr(ctrl, "decide", None)
-        module = getattr(getattr(fn, "py_func", fn), "__module__", None) or type(ctrl).__module__
-        entry["module"] = module
-        entry["package_version"] = _package_version(module)
-        info[name] = entry
-    return info
-
-
-def _plain(v: Any) -> Any:
-    if isinstance(v, (bool, int, str)) or v is None:
-        return v
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return repr(v)
-
-
-def _package_version(module: str | None) -> str | None:
-    if not module:
-        return None
-    from importlib import metadata
-
-    top = module.split(".")[0]
-    dists = metadata.packages_distributions().get(top) or []
-    for d in dists:
-        try:
-            return f"{d} {metadata.version(d)}"
-        except metadata.PackageNotFoundError:
-            continue
-    return None
-
-
 def scenario_dict(scen: Any) -> dict:
     from swarm.scenario import scenario_to_dict
 
     return scenario_to_dict(scen)
-
-
-def execute(study: str, out: str | Path, tasks: Sequence[replicates.RunTask], config: dict,
-            opts: ExecOptions, extra: dict | None = None) -> Path:
-    """Write the manifest, run every task (streaming), log the invocation, assemble tables."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    seeds: dict[str, list[int]] = {}
-    for t in tasks:
-        seeds.setdefault(t.group, []).append(t.seed)
-    manifest = {
-        "study": study,
-        "config": config,
-        "seeds": seeds,
-        "groups": list(seeds),
-        "controllers": controller_info([t.controller for t in tasks],
-                                       {t.controller: t.controller_params for t in tasks
-                                        if t.controller_params}),
-        "versions": replicates.versions(),
-        "git": replicates.git_commit(),
-        "files": {"results": replicates.RESULTS_CSV, "timeseries": replicates.TIMESERIES_CSV,
-                  "clusters": replicates.CLUSTERS_JSONL, "runs": replicates.RUNS_DIR + "/",
-                  "traces": replicates.TRACES_DIR + "/"},
-    }
-    manifest.update(extra or {})
-    replicates.write_manifest(out, manifest, resume=opts.resume)
-    started = time.time()
-    report = replicates.run_replicates(out, tasks, executor=opts.executor, workers=opts.workers,
-                                       scheduler=opts.scheduler, resume=opts.resume,
-                                       progress=opts.progress)
-    replicates.log_invocation(out, {
-        "argv": sys.argv, "executor": opts.executor, "workers": opts.workers,
-        "scheduler": opts.scheduler, "resume": opts.resume, "started_unix": round(started, 3),
-        "wall_s": round(report.wall_s, 3), "runs_total": report.n_tasks,
-        "runs_executed": report.n_done, "runs_skipped": report.n_skipped,
-        "runs_failed": report.n_failed, "git": manifest["git"],
-    })
-    replicates.assemble(out, tasks)
-    for group, index, err in report.failures:
-        print(f"run {group}/{index} failed: {err}", file=sys.stderr)
-    return out
-
-
-def read_manifest(out: str | Path) -> dict:
-    return json.loads((Path(out) / replicates.MANIFEST).read_text(encoding="utf-8"))
 
 
 def fmt_min(x: float) -> str:
@@ -192,48 +75,11 @@ def faster_verdict(pairs: Sequence[dict], alpha: float = ALPHA) -> tuple[str, st
                        f"not shown: {names(missing)}")
 
 
-def add_exec_arguments(ap: argparse.ArgumentParser) -> None:
-    """The options every study takes (``swarm study NAME`` and ``python -m studies.NAME``)."""
-    ap.add_argument("--runs", type=int, default=None, help="runs per group (default: the "
-                    "study's quick-start value; the chapter's protocol is 30)")
-    ap.add_argument("--seed", type=int, default=None, help="root seed (default: the study's "
-                    "reporting seed)")
-    ap.add_argument("--out", type=Path, default=None, help="study folder (default: "
-                    "out/<study>)")
-    ap.add_argument("--executor", choices=EXECUTORS, default="process")
-    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all "
-                    "cores)")
-    ap.add_argument("--scheduler", default=None, help="Dask scheduler address (implies "
-                    "--executor dask); without it the dask executor starts a local cluster")
-    ap.add_argument("--resume", action="store_true", help="continue an interrupted study in "
-                    "--out, skipping finished runs")
-    ap.add_argument("--smoke", action="store_true", help="tiny, fast version (for CI)")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
-def exec_options(args: argparse.Namespace) -> ExecOptions:
-    executor = "dask" if args.scheduler else args.executor
-    return ExecOptions(executor=executor, workers=args.workers, scheduler=args.scheduler,
-                       resume=args.resume, progress=not args.no_progress)
-
-
 def cli(study_module: Any, name: str, argv: Sequence[str] | None = None) -> int:
-    """``python -m studies.NAME [options]``: parse, run ``main``, print where the files are."""
-    ap = argparse.ArgumentParser(prog=f"python -m studies.{name}",
-                                 description=(study_module.__doc__ or "").split("\n\n")[0])
-    add_exec_arguments(ap)
-    args = ap.parse_args(argv)
-    return run_from_args(study_module, name, args)
+    """``python -m studies.NAME [options]``: the same as ``swarm study NAME [options]``."""
+    from swarm import cli
 
-
-def run_from_args(study_module: Any, name: str, args: argparse.Namespace) -> int:
-    """Run a study module's ``main`` with parsed command-line options."""
-    out = args.out or Path("out") / name
-    out = study_module.main(out, runs=args.runs, seed=args.seed, smoke=args.smoke,
-                            opts=exec_options(args))
-    print(f"wrote {out}/ (summary.md, results.csv, timeseries.csv, clusters.jsonl, "
-          "manifest.json, *.png)")
-    return 0
+    return cli.main(["study", name, *(sys.argv[1:] if argv is None else argv)])
 
 
 # ---- summaries from the folder's tables -------------------------------------------

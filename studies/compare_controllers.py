@@ -36,6 +36,7 @@ or without ``--runs`` for the quick start.
 from __future__ import annotations
 
 import sys
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +48,7 @@ from swarm import plots, stats
 from swarm.replicates import RunTask, group_seeds, trace_path
 from swarm.results import iter_run_clusters, load_study
 from swarm.scenario import Scenario, apply_overrides, build_scenario, puck_layout_points
+from swarm.study import ExecOptions, check_params
 
 STUDY = "compare_controllers"
 METHODS = ("random_walk", "concentration", "immune", "immune_amygdala",
@@ -104,15 +106,26 @@ def build_tasks(cfg: Config, run_fn: str = "swarm:run") -> list[RunTask]:
 
 
 def main(out: str | Path, *, runs: int | None = None, seed: int | None = None,
-         smoke: bool = False, opts: _common.ExecOptions | None = None,
-         controllers: tuple[str, ...] | None = None, run_fn: str = "swarm:run") -> Path:
-    """Run the study into ``out``, then write summary.md and the plots."""
-    cfg = Config(controllers=controllers or METHODS,
-                 runs=runs or (2 if smoke else QUICK_RUNS),
+         smoke: bool = False, opts: ExecOptions | None = None,
+         controllers: Sequence[str] | None = None, overrides: Sequence[str] = (),
+         params: Mapping[str, Mapping[str, float]] | None = None,
+         run_fn: str = "swarm:run") -> Path:
+    """Run the study into ``out``, then write summary.md and the plots.
+
+    controllers: the controllers to compare (default ``METHODS``); overrides:
+    ``section.key=value`` applied to the study's scenario; params: controller
+    parameter overrides, ``{controller: {name: value}}``.
+    """
+    names = tuple(controllers or METHODS)
+    scen = apply_overrides(scenario(smoke), list(overrides))
+    cfg = Config(controllers=names, runs=runs or (2 if smoke else QUICK_RUNS),
                  root_seed=REPORT_SEED if seed is None else seed, smoke=smoke,
-                 scenario=_common.scenario_dict(scenario(smoke)))
-    opts = opts or _common.ExecOptions()
-    _common.execute(STUDY, out, build_tasks(cfg, run_fn), cfg.model_dump(mode="json"), opts)
+                 scenario=_common.scenario_dict(scen),
+                 controller_params=check_params(params, names))
+    opts = opts or ExecOptions()
+    _common.execute(STUDY, out, build_tasks(cfg, run_fn), cfg.model_dump(mode="json"), opts,
+                    extra={"choices": {"controllers": list(names), "set": list(overrides),
+                                       "param": cfg.controller_params}})
     summarize(out)
     plot(out)
     return Path(out)
@@ -167,8 +180,7 @@ def summarize(out: str | Path) -> str:
               f"(tuning seed {TUNING_SEED} is never reported); time limit "
               f"{limit_min:.0f} min; robots {scen.robots.count}; pucks {_n_pucks(scen)}"
               + ("; SMOKE mode (tiny task, not a result)" if cfg.get("smoke") else ""),
-              f"- commit {man['git'].get('commit')}"
-              + (" (uncommitted changes)" if man["git"].get("dirty") else ""), ""]
+              f"- code: {_common.code_line(man)}", ""]
     lines += ["## Foraging time (min)", ""]
     rows, desc = _common.describe_rows(res, groups, limit_min,
                                        BASELINE if BASELINE in groups else None)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +35,7 @@ from swarm import plots, stats
 from swarm.replicates import RunTask, group_seeds
 from swarm.results import load_study
 from swarm.scenario import Scenario, apply_overrides, build_scenario
+from swarm.study import ExecOptions, StudyError, check_params
 
 STUDY = "group_size"
 CONTROLLER = "random_walk"       # Beckers' robots: obstacle avoidance + random walk [lit]
@@ -58,6 +60,7 @@ class Config(BaseModel):
     root_seed: int = Field(REPORT_SEED, ge=0)
     smoke: bool = False
     scenario: dict[str, Any]
+    controller_params: dict[str, dict[str, float]] = {}
 
 
 def scenario(smoke: bool = False) -> Scenario:
@@ -83,20 +86,40 @@ def build_tasks(cfg: Config, run_fn: str = "swarm:run") -> list[RunTask]:
     for g, n in enumerate(cfg.sizes):
         scen = apply_overrides(base, [f"robots.count={n}"])
         tasks += [RunTask(group=group_name(n), index=i, seed=seeds[g][i], scenario=scen,
-                          controller=cfg.controller, run_fn=run_fn) for i in range(cfg.runs)]
+                          controller=cfg.controller,
+                          controller_params=cfg.controller_params.get(cfg.controller) or None,
+                          run_fn=run_fn) for i in range(cfg.runs)]
     return tasks
 
 
 def main(out: str | Path, *, runs: int | None = None, seed: int | None = None,
-         smoke: bool = False, opts: _common.ExecOptions | None = None,
-         sizes: tuple[int, ...] | None = None, run_fn: str = "swarm:run") -> Path:
-    """Run the study into ``out``, then write summary.md and the plots."""
-    cfg = Config(sizes=sizes or ((1, 2, 3) if smoke else SIZES),
+         smoke: bool = False, opts: ExecOptions | None = None,
+         sizes: tuple[int, ...] | None = None, controllers: Sequence[str] | None = None,
+         overrides: Sequence[str] = (), params: Mapping[str, Mapping[str, float]] | None = None,
+         run_fn: str = "swarm:run") -> Path:
+    """Run the study into ``out``, then write summary.md and the plots.
+
+    controllers: one controller instead of ``CONTROLLER``; overrides:
+    ``section.key=value`` applied to the scenario (not ``robots.count``, the
+    study's factor); params: ``{controller: {name: value}}``.
+    """
+    if controllers is not None and len(controllers) != 1:
+        raise StudyError(f"study {STUDY!r} runs one controller at every group size; got "
+                         f"--controllers {','.join(controllers)}")
+    if any(o.partition("=")[0].strip() == "robots.count" for o in overrides):
+        raise StudyError(f"study {STUDY!r} sets robots.count itself (its sizes: "
+                         f"{', '.join(map(str, SIZES))}); drop --set robots.count")
+    controller = controllers[0] if controllers else CONTROLLER
+    scen = apply_overrides(scenario(smoke), list(overrides))
+    cfg = Config(controller=controller, sizes=sizes or ((1, 2, 3) if smoke else SIZES),
                  runs=runs or (2 if smoke else QUICK_RUNS),
                  root_seed=REPORT_SEED if seed is None else seed,
-                 smoke=smoke, scenario=_common.scenario_dict(scenario(smoke)))
+                 smoke=smoke, scenario=_common.scenario_dict(scen),
+                 controller_params=check_params(params, (controller,)))
     _common.execute(STUDY, out, build_tasks(cfg, run_fn), cfg.model_dump(mode="json"),
-                    opts or _common.ExecOptions())
+                    opts or ExecOptions(),
+                    extra={"choices": {"controllers": [controller], "set": list(overrides),
+                                       "param": cfg.controller_params}})
     summarize(out)
     plot(out)
     return Path(out)
@@ -178,8 +201,7 @@ def summarize(out: str | Path) -> str:
              f"{scen.gripper.beckers_threshold}; runs per size {cfg['runs']}; root seed "
              f"{cfg['root_seed']}; time limit {limit_min:.0f} min"
              + ("; SMOKE mode (tiny task, not a result)" if cfg.get("smoke") else ""),
-             f"- commit {man['git'].get('commit')}"
-             + (" (uncommitted changes)" if man["git"].get("dirty") else ""), "",
+             f"- code: {_common.code_line(man)}", "",
              "## Foraging time (min)", ""]
     rows, _ = _common.describe_rows(res, [group_name(n) for n in sizes], limit_min)
     lines += rows + ["", f"Median and {CONFIDENCE:.0%} confidence interval (order statistics):",

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,7 @@ from swarm import plots, stats
 from swarm.replicates import RunTask, group_seeds, trace_path
 from swarm.results import load_study
 from swarm.scenario import Scenario, apply_overrides, build_scenario, load_scenario
+from swarm.study import ExecOptions, check_params
 
 STUDY = "navigation"
 ENVIRONMENTS = ("nav_scattered", "nav_wall_gap", "nav_u_trap")  # swarm/scenarios/<name>.toml
@@ -64,6 +66,7 @@ class Config(BaseModel):
     runs: int = Field(QUICK_RUNS, ge=1, le=100_000)
     root_seed: int = Field(REPORT_SEED, ge=0)
     smoke: bool = False
+    controller_params: dict[str, dict[str, float]] = {}
 
 
 def environment(name: str) -> Scenario:
@@ -93,25 +96,41 @@ def build_tasks(cfg: Config, run_fn: str = "swarm:run") -> list[RunTask]:
     for g, (env, nav) in enumerate(pairs):
         scen = build_scenario(cfg.environments[env])
         tasks += [RunTask(group=group_name(env, nav), index=i, seed=seeds[g][i], scenario=scen,
-                          controller=nav, run_fn=run_fn,
+                          controller=nav,
+                          controller_params=cfg.controller_params.get(nav) or None,
+                          run_fn=run_fn,
                           metrics_fn="studies.navigation:navigation_metrics", keep_trace=True)
                   for i in range(cfg.runs)]
     return tasks
 
 
 def main(out: str | Path, *, runs: int | None = None, seed: int | None = None,
-         smoke: bool = False, opts: _common.ExecOptions | None = None,
-         navigators: tuple[str, ...] | None = None, run_fn: str = "swarm:run") -> Path:
-    """Run the study into ``out``, then write summary.md and the plots."""
+         smoke: bool = False, opts: ExecOptions | None = None,
+         controllers: Sequence[str] | None = None, overrides: Sequence[str] = (),
+         params: Mapping[str, Mapping[str, float]] | None = None,
+         run_fn: str = "swarm:run") -> Path:
+    """Run the study into ``out``, then write summary.md and the plots.
+
+    controllers: the navigators (default ``NAVIGATORS``); overrides:
+    ``section.key=value`` applied to every environment; params:
+    ``{controller: {name: value}}``.
+    """
     if smoke:
         envs = {"nav_smoke": SMOKE_SCENARIO}
     else:
         envs = {e: _common.scenario_dict(environment(e)) for e in ENVIRONMENTS}
-    cfg = Config(environments=envs, navigators=navigators or NAVIGATORS,
+    if overrides:
+        envs = {e: _common.scenario_dict(apply_overrides(build_scenario(d), list(overrides)))
+                for e, d in envs.items()}
+    navigators = tuple(controllers or NAVIGATORS)
+    cfg = Config(environments=envs, navigators=navigators,
                  runs=runs or (2 if smoke else QUICK_RUNS),
-                 root_seed=REPORT_SEED if seed is None else seed, smoke=smoke)
+                 root_seed=REPORT_SEED if seed is None else seed, smoke=smoke,
+                 controller_params=check_params(params, navigators))
     _common.execute(STUDY, out, build_tasks(cfg, run_fn), cfg.model_dump(mode="json"),
-                    opts or _common.ExecOptions())
+                    opts or ExecOptions(),
+                    extra={"choices": {"controllers": list(navigators), "set": list(overrides),
+                                       "param": cfg.controller_params}})
     summarize(out)
     plot(out)
     return Path(out)
@@ -193,8 +212,7 @@ def summarize(out: str | Path) -> str:
              f"{cfg['root_seed']}; pose record interval "
              f"{build_scenario(cfg['environments'][envs[0]]).time.record_every_s} s"
              + ("; SMOKE mode (tiny task, not a result)" if cfg.get("smoke") else ""),
-             f"- commit {man['git'].get('commit')}"
-             + (" (uncommitted changes)" if man["git"].get("dirty") else ""), "",
+             f"- code: {_common.code_line(man)}", "",
              "| environment | navigator | runs | reached | success rate | median time to goal "
              "(s) | median path length (m) | median min clearance (m) |",
              "|---|---|---|---|---|---|---|---|"]

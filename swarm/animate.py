@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from swarm.plots import _plt, draw_arena
+from swarm.plots import _plt, clusters_label, draw_arena
 
 
 def frame_indices(n_records: int, max_frames: int) -> np.ndarray:
@@ -38,11 +38,12 @@ def _as_trace(records: Any) -> dict[str, np.ndarray]:
 
 def animate(records: Any, scenario: Any, path: str | Path, *, fps: int = 10,
             max_frames: int = 200, mp4: bool = True, title: str = "",
-            dpi: int = 80) -> list[Path]:
+            dpi: int = 80, progress: bool = False) -> list[Path]:
     """Write a GIF (and an MP4 next to it where ffmpeg exists) of a run's records.
 
     records: ``swarm.Records`` (``result.records``) or a dict of its arrays (a
-    study trace). Returns the paths written.
+    study trace). progress: a progress bar of the frames written (stderr).
+    Returns the paths written.
     """
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
 
@@ -61,18 +62,27 @@ def animate(records: Any, scenario: Any, path: str | Path, *, fps: int = 10,
         t = float(trace["time_s"][k])
         nc = int(trace["n_clusters"][k]) if "n_clusters" in trace else -1
         draw_arena(ax, scenario, frame, title=f"{title}\nt = {t / 60:.1f} min, "
-                                               f"{nc} clusters".strip())
+                                               f"{clusters_label(nc)}".strip())
         return []
 
     anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     gif = path.with_suffix(".gif")
-    anim.save(gif, writer=PillowWriter(fps=fps), dpi=dpi)
-    written = [gif]
+    targets = [(gif, PillowWriter(fps=fps))]
     if mp4 and shutil.which("ffmpeg"):
-        out = path.with_suffix(".mp4")
-        anim.save(out, writer=FFMpegWriter(fps=fps), dpi=dpi)
-        written.append(out)
+        targets.append((path.with_suffix(".mp4"), FFMpegWriter(fps=fps)))
+    for out, writer in targets:
+        bar = _frame_bar(len(idx), out.name) if progress else None
+        anim.save(out, writer=writer, dpi=dpi,
+                  progress_callback=(lambda i, n, bar=bar: bar.update(1)) if bar else None)
+        if bar is not None:
+            bar.close()
     plt.close(fig)
-    return written
+    return [out for out, _ in targets]
+
+
+def _frame_bar(total: int, name: str):  # noqa: ANN202 - a tqdm bar
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="frame", desc=name, dynamic_ncols=True)

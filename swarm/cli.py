@@ -13,6 +13,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from swarm.cli_help import Parser
+
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", nargs="?", type=Path, default=None,
@@ -26,6 +28,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     scenario = swarm.load_scenario(args.scenario, args.overrides)
     params = dict(_parse_kv(args.param)) if args.param else None
+    source = str(args.scenario) if args.scenario else "the canonical scenario (built in)"
+    print(f"controller {args.controller}"
+          + (f" ({', '.join(f'{k}={v:g}' for k, v in params.items())})" if params else "")
+          + f", seed {args.seed}, scenario {source}"
+          + (f" with {', '.join(args.overrides)}" if args.overrides else ""))
     result = swarm.run(scenario, args.controller, seed=args.seed, controller_params=params)
     if result.goal_reached:
         print(f"goal reached after {result.goal_time_s:.1f} s")
@@ -64,13 +71,15 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 
 def cmd_show_config(args: argparse.Namespace) -> int:
     import swarm
+    from swarm.scenario_toml import scenario_to_commented_toml
 
-    sys.stdout.write(swarm.scenario_to_toml(swarm.load_scenario(args.scenario, args.overrides)))
+    scenario = swarm.load_scenario(args.scenario, args.overrides)
+    sys.stdout.write(scenario_to_commented_toml(scenario))
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="swarm", description=__doc__.split("\n\n")[0])
+    parser = Parser(prog="swarm", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("run", help="simulate one run and print the foraging time")
@@ -85,7 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("controllers", help="list the available controllers")
     p.set_defaults(func=cmd_controllers)
 
-    p = sub.add_parser("show-config", help="print the full scenario as TOML")
+    p = sub.add_parser("show-config", help="print the full scenario as TOML, every value "
+                       "commented with its unit and provenance")
     _add_scenario_args(p)
     p.set_defaults(func=cmd_show_config)
 

@@ -36,6 +36,11 @@ def colour(i: int) -> str:
     return _COLOURS[i % len(_COLOURS)]
 
 
+def clusters_label(n: int) -> str:
+    """The label of a cluster count: "1 cluster", "7 clusters"."""
+    return f"{n} cluster" if n == 1 else f"{n} clusters"
+
+
 def _save(fig: Any, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -296,7 +301,7 @@ def plot_snapshots(trace: dict[str, np.ndarray], scenario: Any, records: Sequenc
         t = float(trace["time_s"][k]) / 60.0
         nc = int(trace["n_clusters"][k]) if "n_clusters" in trace else -1
         draw_arena(ax, scenario, frame, sectors=False,
-                   title=f"{lab}\nt = {t:.1f} min, {nc} clusters")
+                   title=f"{lab}\nt = {t:.1f} min, {clusters_label(nc)}")
     fig.suptitle(title)
     return _save(fig, path)
 

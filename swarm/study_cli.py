@@ -2,10 +2,13 @@
 
 ``swarm.cli`` calls ``add_subcommands(subparsers)``; every subcommand stores
 its handler as ``args.func`` (called as ``args.func(args)``, returning an exit
-code).
+code). Errors are raised (``swarm.study.StudyError`` and other ``ValueError``)
+for the command's dispatcher to print as one line.
 
-- ``swarm study NAME [--runs N] [--workers K] [--executor E] [--scheduler ADDR]
-  [--seed S] [--out DIR] [--resume] [--smoke]`` runs a study of ``studies``.
+- ``swarm study NAME [--controllers A,B] [--set K=V] [--param C.P=V] [--runs N]
+  [--workers K] [--executor E] [--scheduler ADDR] [--seed S] [--out DIR]
+  [--resume | --force] [--smoke]`` runs a study registered under the
+  ``swarm.studies`` entry points (``swarm.study``).
 - ``swarm plot DIR`` redraws a study's plots (and summary.md) from its files.
 - ``swarm animate`` writes a GIF (and an MP4 where ffmpeg exists) of one run:
   either a run of a study folder (``--study DIR --group G --index I``, re-run
@@ -18,19 +21,61 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
+
+from swarm.cli_help import Parser
+
+
+def add_study_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``swarm study NAME`` (also ``python -m studies.NAME``)."""
+    from swarm.parallel import EXECUTORS
+
+    what = p.add_argument_group("what to run (each must be offered by the study)")
+    what.add_argument("--controllers", default=None, metavar="A,B,...",
+                      help="comma-separated controller names, built-in or plugin (default: "
+                      "the study's own)")
+    what.add_argument("--set", dest="overrides", action="append", default=[],
+                      metavar="KEY=VALUE", help="scenario override for every run, e.g. "
+                      "robots.count=3 (repeatable)")
+    what.add_argument("--param", dest="params", action="append", default=[],
+                      metavar="CONTROLLER.NAME=VALUE", help="controller parameter override, "
+                      "e.g. concentration.steer_period_s=2 (repeatable)")
+    what.add_argument("--runs", type=int, default=None, help="runs per group (default: the "
+                      "study's quick-start value; the chapter's protocol is 30)")
+    what.add_argument("--seed", type=int, default=None, help="root seed (default: the "
+                      "study's reporting seed)")
+    what.add_argument("--smoke", action="store_true", help="tiny, fast version (for CI)")
+    how = p.add_argument_group("where and how")
+    how.add_argument("--out", type=Path, default=None, help="study folder (default: "
+                     "out/<study>)")
+    how.add_argument("--resume", action="store_true", help="continue an interrupted study in "
+                     "--out, skipping finished runs")
+    how.add_argument("--force", action="store_true", help="replace a study already in --out "
+                     "(deletes its runs)")
+    how.add_argument("--executor", choices=EXECUTORS, default="process",
+                     help="how runs are executed")
+    how.add_argument("--workers", type=int, default=None, help="worker processes (default: "
+                     "all cores)")
+    how.add_argument("--scheduler", default=None, help="Dask scheduler address (implies "
+                     "--executor dask); without it the dask executor starts a local cluster")
+    how.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def add_subcommands(subparsers: Any) -> None:
     """Add ``study``, ``plot`` and ``animate`` to an argparse subparsers object."""
-    from studies import STUDIES, _common
+    from swarm import study
 
-    p = subparsers.add_parser("study", help="run a comparative study (SPEC §5-7)",
-                              description="Run a study; writes results.csv, timeseries.csv, "
-                              "clusters.jsonl, manifest.json, summary.md and PNGs into --out.")
-    p.add_argument("name", choices=STUDIES, help="the study")
-    _common.add_exec_arguments(p)
+    known = study.names()
+    p = subparsers.add_parser(
+        "study", help="run a comparative study",
+        description="Run a study; writes results.csv, timeseries.csv, clusters.jsonl, "
+        "manifest.json, summary.md and PNGs into --out. Studies: " + ", ".join(known) + ".",
+        epilog="Your own study package appears here once it registers a module under the "
+        "'swarm.studies' entry-point group (docs/plugins.md).")
+    p.add_argument("name", metavar="NAME", help="the study: " + ", ".join(known))
+    add_study_arguments(p)
     p.set_defaults(func=cmd_study)
 
     p = subparsers.add_parser("plot", help="redraw a study's plots and summary from its files")
@@ -49,33 +94,44 @@ def add_subcommands(subparsers: Any) -> None:
                        "the canonical task)")
     fresh.add_argument("--set", dest="overrides", action="append", default=[],
                        metavar="KEY=VALUE", help="scenario override, repeatable")
-    fresh.add_argument("--controller", default="random_walk")
-    fresh.add_argument("--seed", type=int, default=1)
+    fresh.add_argument("--controller", default="random_walk", help="controller name")
+    fresh.add_argument("--seed", type=int, default=1, help="run seed")
     p.add_argument("--record-every", type=float, default=None, metavar="S",
                    help="record interval for the frames (s); default: the scenario's")
     p.add_argument("--out", type=Path, default=Path("run.gif"), help="output .gif")
-    p.add_argument("--fps", type=int, default=10)
-    p.add_argument("--max-frames", type=int, default=200)
+    p.add_argument("--fps", type=int, default=10, help="frames per second")
+    p.add_argument("--max-frames", type=int, default=200, help="at most this many frames "
+                   "(evenly spaced records)")
     p.add_argument("--no-mp4", action="store_true", help="GIF only, even with ffmpeg")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_animate)
 
 
-def cmd_study(args: argparse.Namespace) -> int:
-    import studies
-    from studies import _common
+def exec_options(args: argparse.Namespace) -> Any:
+    """The ``swarm.study.ExecOptions`` of parsed ``swarm study`` options."""
+    from swarm.study import ExecOptions
 
-    return _common.run_from_args(studies.get(args.name), args.name, args)
+    executor = "dask" if args.scheduler else args.executor
+    return ExecOptions(executor=executor, workers=args.workers, scheduler=args.scheduler,
+                       resume=args.resume, force=args.force, progress=not args.no_progress)
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from swarm import study
+
+    controllers = args.controllers.split(",") if args.controllers is not None else None
+    out = study.run_study(args.name, args.out, runs=args.runs, seed=args.seed, smoke=args.smoke,
+                          controllers=controllers, overrides=args.overrides,
+                          params=study.parse_params(args.params), opts=exec_options(args))
+    print(f"wrote {out}/ (summary.md, results.csv, timeseries.csv, clusters.jsonl, "
+          "manifest.json, *.png)")
+    return 0
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    import studies
+    from swarm import study
 
-    man_path = Path(args.dir) / "manifest.json"
-    if not man_path.exists():
-        print(f"error: {args.dir} is not a study folder (no manifest.json)", file=sys.stderr)
-        return 2
-    name = json.loads(man_path.read_text(encoding="utf-8")).get("study")
-    module = studies.get(name)
+    module = study.get(study.read_manifest(args.dir).get("study"))
     if not args.no_summary:
         module.summarize(args.dir)
     for path in module.plot(args.dir):
@@ -110,24 +166,30 @@ def cmd_animate(args: argparse.Namespace) -> int:
         label = f"{controller} seed {seed}"
     if args.record_every is not None:
         scen = apply_overrides(scen, [f"time.record_every_s={args.record_every}"])
+    say = (lambda text: print(text, file=sys.stderr, flush=True)) if not args.no_progress \
+        else (lambda text: None)
+    say(f"simulating {label} ({scen.time.limit_s / 60:.0f} simulated min at most; the first "
+        "run of a session also compiles the engine) ...")
+    started = time.perf_counter()
     res = resolve("swarm:run")(build_scenario(scen.model_dump()), controller, seed=seed,
                                controller_params=params)
+    say(f"simulated in {time.perf_counter() - started:.1f} s; drawing frames")
     for path in animate(res.records, scen, args.out, fps=args.fps, max_frames=args.max_frames,
-                        mp4=not args.no_mp4, title=label):
+                        mp4=not args.no_mp4, title=label, progress=not args.no_progress):
         print(path)
     return 0
 
 
 def _study_scenario(man: dict, group: str) -> Any:
     """The scenario a study ran ``group`` with, rebuilt from its manifest by the study."""
-    import studies
+    from swarm import study
 
-    return studies.get(man["study"]).group_scenario(man["config"], group)
+    return study.get(man["study"]).group_scenario(man["config"], group)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Standalone entry (``python -m swarm.study_cli``) until ``swarm.cli`` wires it in."""
-    ap = argparse.ArgumentParser(prog="swarm")
+    """Standalone entry (``python -m swarm.study_cli``): these subcommands without the rest."""
+    ap = Parser(prog="swarm")
     add_subcommands(ap.add_subparsers(dest="command", required=True))
     args = ap.parse_args(argv)
     return args.func(args)
