@@ -15,6 +15,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from swarm import stats
 from swarm.study import ExecOptions, code_line, execute, read_manifest
 
 __all__ = ["ExecOptions", "code_line", "execute", "read_manifest"]
@@ -39,6 +40,32 @@ def fmt_min(x: float) -> str:
     if math.isinf(x):
         return "> limit"
     return f"{x:.1f}"
+
+
+def fmt_spread(iqr: float, q1: float, q3: float) -> str:
+    """'IQR (Q1–Q3)' in minutes; 'n/a' for an IQR that a censored quartile leaves unknown."""
+    if math.isinf(q1):
+        return "n/a (every quartile censored)"
+    if math.isinf(q3) or math.isinf(iqr):
+        return f"n/a ({fmt_min(q1)}–> limit)"
+    return f"{fmt_min(iqr)} ({fmt_min(q1)}–{fmt_min(q3)})"
+
+
+def fmt_completed(mean: float, sd: float) -> str:
+    """'mean ± sd' of the completed runs; 'n/a (none completed)' when no run completed."""
+    if mean is None or math.isnan(mean):
+        return "n/a (none completed)"
+    return f"{fmt_min(mean)} ± {fmt_min(sd)}"
+
+
+def fmt_speedup(base_median: float, median: float, limit_min: float) -> str:
+    """Speed-up over the baseline as a ratio of medians; 'n/a' when the group's is censored."""
+    if math.isinf(median):
+        return "n/a (median censored)"
+    if math.isinf(base_median) and math.isfinite(median) and median > 0:
+        return f"> {limit_min / median:.2f}×"  # the baseline median is > the limit
+    s = stats.speedup(base_median, median)
+    return "n/a" if math.isnan(s) else f"{s:.2f}×"
 
 
 def fmt_p(p: float) -> str:
@@ -98,8 +125,6 @@ def group_times(results: dict, group: str) -> tuple[Any, Any, int]:
 def describe_rows(results: dict, groups: Sequence[str], limit_min: float,
                   baseline: str | None = None) -> tuple[list[str], dict]:
     """Markdown rows of the per-group table and the ``Describe`` of every group."""
-    from swarm import stats
-
     desc = {}
     for g in groups:
         t, c, failed = group_times(results, g)
@@ -113,25 +138,17 @@ def describe_rows(results: dict, groups: Sequence[str], limit_min: float,
         d, failed = desc[g]
         lower = " (lower bound)" if d.n_censored else ""
         row = (f"| {g} | {d.n} | {failed} | {d.n_censored} | {fmt_min(d.mean)} ± "
-               f"{fmt_min(d.sd)}{lower} | {fmt_min(d.mean_completed)} ± "
-               f"{fmt_min(d.sd_completed)} | {fmt_min(d.median)} | {fmt_min(d.iqr)} "
-               f"({fmt_min(d.q1)}–{fmt_min(d.q3)}) |")
+               f"{fmt_min(d.sd)}{lower} | {fmt_completed(d.mean_completed, d.sd_completed)} | "
+               f"{fmt_min(d.median)} | {fmt_spread(d.iqr, d.q1, d.q3)} |")
         if baseline:
             base = desc[baseline][0].median if baseline in desc else math.nan
-            s = stats.speedup(base, d.median)
-            if math.isinf(base) and math.isfinite(d.median) and d.median > 0:
-                cell = f"> {limit_min / d.median:.2f}×"  # the baseline median is > the limit
-            else:
-                cell = "n/a" if math.isnan(s) else f"{s:.2f}×"
-            row += f" {cell} |"
+            row += f" {fmt_speedup(base, d.median, limit_min)} |"
         rows.append(row)
     return head + rows, desc
 
 
 def pairwise_rows(results: dict, groups: Sequence[str]) -> tuple[list[str], dict]:
     """Markdown rows of all pairwise Mann-Whitney tests (Holm-corrected) and the tests by pair."""
-    from swarm import stats
-
     pairs = [(a, b) for i, a in enumerate(groups) for b in groups[i + 1:]]
     tests = {}
     for a, b in pairs:

@@ -83,26 +83,36 @@ def runs_on_grid(ts: dict[str, np.ndarray], group: str, column: str
 
 def plot_clusters_over_time(ts: dict[str, np.ndarray], groups: Sequence[str],
                             path: str | Path, title: str = "") -> Path:
-    """Number of clusters and largest cluster vs time: median line, IQR band per group."""
+    """Number of clusters and largest cluster vs time: median line, IQR band per group.
+
+    Time is on a log axis from the first record on, so groups that finish in
+    minutes and groups that take days are all readable on one figure; each
+    group's curve ends at its longest run.
+    """
     plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
     for gi, g in enumerate(groups):
         for ax, col in zip(axes, ("n_clusters", "largest"), strict=True):
             times, grid = runs_on_grid(ts, g, col)
             if grid.size == 0:
                 continue
             tmin = times / 60.0
-            q1, med, q3 = np.nanpercentile(grid, [25, 50, 75], axis=0)
-            ax.plot(tmin, med, color=colour(gi), lw=1.8, label=f"{g} (n={grid.shape[0]})")
-            ax.fill_between(tmin, q1, q3, color=colour(gi), alpha=0.2, lw=0)
+            keep = tmin > 0  # log time: the start (t = 0) is off the axis
+            q1, med, q3 = np.nanpercentile(grid[:, keep], [25, 50, 75], axis=0)
+            ax.plot(tmin[keep], med, color=colour(gi), lw=1.8,
+                    label=f"{g} (n={grid.shape[0]})", drawstyle="steps-post")
+            ax.fill_between(tmin[keep], q1, q3, color=colour(gi), alpha=0.2, lw=0,
+                            step="post")
     axes[0].set_ylabel("number of clusters")
     axes[1].set_ylabel("size of the largest cluster (pucks)")
-    for ax in axes:
-        ax.set_xlabel("time (min)")
-        ax.grid(alpha=0.3)
+    for ax, where in zip(axes, ("upper right", "lower right"), strict=True):
+        ax.set_xscale("log")
+        ax.set_xlabel("time (min, log scale)")
+        ax.grid(alpha=0.3, which="both")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8, loc=where)
     axes[0].set_yscale("log")
-    axes[1].legend(fontsize=8, loc="lower right")
-    fig.suptitle(title or "Clusters over time (median, band = IQR)")
+    fig.suptitle(title or "Clusters over time (median of the runs, band = IQR)")
     return _save(fig, path)
 
 
@@ -218,13 +228,39 @@ def _cluster_outline(points: np.ndarray, r: float) -> np.ndarray | None:
     return cloud[hull.vertices]
 
 
+def scale_bar_length(width_m: float, fraction: float = 0.25) -> float:
+    """A round length (1, 2 or 5 times a power of ten, in m) near ``fraction`` of the width."""
+    target = width_m * fraction
+    exp = math.floor(math.log10(target))
+    return max(m * 10.0 ** exp for m in (1, 2, 5) if m * 10.0 ** exp <= target)
+
+
+def _length_label(metres: float) -> str:
+    return f"{metres * 100:g} cm" if metres < 1 else f"{metres:g} m"
+
+
+def add_scale_bar(ax: Any, width_m: float) -> None:
+    """A scale bar in the lower left corner of an arena drawing."""
+    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+
+    length = scale_bar_length(width_m)
+    bar = AnchoredSizeBar(ax.transData, length, _length_label(length), "lower left",
+                          pad=0.3, borderpad=0.6, sep=3, frameon=True, size_vertical=0,
+                          fontproperties={"size": 7})
+    bar.patch.set_alpha(0.8)
+    bar.patch.set_edgecolor("none")
+    ax.add_artist(bar)
+
+
 def draw_arena(ax: Any, scenario: Any, frame: dict[str, np.ndarray], *,
-               sectors: bool = True, outlines: bool = True, title: str = "") -> None:
+               sectors: bool = True, outlines: bool = True, title: str = "",
+               scale_bar: bool = True) -> None:
     """Draw walls, obstacles, goal, pucks (coloured by cluster), robots and sensors.
 
     scenario: a ``swarm.Scenario``. frame: one record, with ``robot_xy (n, 2)``,
     ``robot_theta (n,)``, ``puck_xy (p, 2)``, ``puck_cluster (p,)`` (-1 = held)
-    and optionally ``puck_level (p,)`` and ``time_s``.
+    and optionally ``puck_level (p,)`` and ``time_s``. scale_bar: a length
+    scale in the lower left corner.
     """
     from matplotlib.patches import Circle, Polygon, Rectangle, Wedge
 
@@ -278,6 +314,8 @@ def draw_arena(ax: Any, scenario: Any, frame: dict[str, np.ndarray], *,
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
+    if scale_bar:
+        add_scale_bar(ax, w)
     if title:
         ax.set_title(title, fontsize=9)
 

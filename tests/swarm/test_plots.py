@@ -82,3 +82,11 @@ def test_frame_indices_keep_first_and_last_and_bound_the_count():
     idx = animate.frame_indices(1000, 50)
     assert idx[0] == 0 and idx[-1] == 999 and len(idx) <= 50
     assert list(animate.frame_indices(3, 50)) == [0, 1, 2]
+
+
+def test_cluster_labels_and_scale_bars_read_right():
+    from swarm.plots import clusters_label, scale_bar_length
+
+    assert [clusters_label(n) for n in (0, 1, 2)] == ["0 clusters", "1 cluster", "2 clusters"]
+    # a round length (1, 2 or 5 x 10^k) no longer than a quarter of the arena
+    assert [scale_bar_length(w) for w in (0.6, 1.5, 3.0, 10.6)] == [0.1, 0.2, 0.5, 2.0]
