@@ -103,17 +103,29 @@ def plot_clusters_over_time(ts: dict[str, np.ndarray], groups: Sequence[str],
                     label=f"{g} (n={grid.shape[0]})", drawstyle="steps-post")
             ax.fill_between(tmin[keep], q1, q3, color=colour(gi), alpha=0.2, lw=0,
                             step="post")
-    axes[0].set_ylabel("number of clusters")
+    axes[0].set_ylabel("number of clusters (log scale)")
     axes[1].set_ylabel("size of the largest cluster (pucks)")
-    for ax, where in zip(axes, ("upper right", "lower right"), strict=True):
+    axes[0].set_yscale("log")
+    for ax in axes:
         ax.set_xscale("log")
         ax.set_xlabel("time (min, log scale)")
-        ax.grid(alpha=0.3, which="both")
+        ax.grid(alpha=0.3, which="major")
+        _plain_log_ticks(ax.xaxis)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8, loc=where)
-    axes[0].set_yscale("log")
+            ax.legend(fontsize=8, loc="best", framealpha=0.85)
+    _plain_log_ticks(axes[0].yaxis)
     fig.suptitle(title or "Clusters over time (median of the runs, band = IQR)")
     return _save(fig, path)
+
+
+def _plain_log_ticks(axis: Any) -> None:
+    """Ticks at 1, 2, 5 x 10^k labelled as plain numbers (0.5, 10, 2000), none in between."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
+
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+    axis.set_minor_locator(NullLocator())
+    axis.set_minor_formatter(NullFormatter())
 
 
 # ---- foraging-time distributions ------------------------------------------------------
