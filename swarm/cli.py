@@ -17,6 +17,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from swarm.cli_help import Parser
+
 #: Run seeds are unsigned 63-bit integers: [0, 2**63).
 SEED_LIMIT = 2 ** 63
 
@@ -56,6 +58,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         check_out_dir(args.out, args.force)
     scenario = swarm.load_scenario(args.scenario, args.overrides)
     params = dict(_parse_kv(args.param)) if args.param else None
+    source = str(args.scenario) if args.scenario else "the canonical scenario (built in)"
+    print(f"controller {args.controller}"
+          + (f" ({', '.join(f'{k}={v:g}' for k, v in params.items())})" if params else "")
+          + f", seed {args.seed}, scenario {source}"
+          + (f" with {', '.join(args.overrides)}" if args.overrides else ""))
     if args.run_timeout is None:
         result = swarm.run(scenario, args.controller, seed=args.seed, controller_params=params)
     else:
@@ -145,13 +152,15 @@ def cmd_check_controller(args: argparse.Namespace) -> int:
 
 def cmd_show_config(args: argparse.Namespace) -> int:
     import swarm
+    from swarm.scenario_toml import scenario_to_commented_toml
 
-    sys.stdout.write(swarm.scenario_to_toml(swarm.load_scenario(args.scenario, args.overrides)))
+    scenario = swarm.load_scenario(args.scenario, args.overrides)
+    sys.stdout.write(scenario_to_commented_toml(scenario))
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="swarm", description=__doc__.split("\n\n")[0])
+    parser = Parser(prog="swarm", description=__doc__.split("\n\n")[0])
     parser.add_argument("--debug", action="store_true", help="show the full traceback of an "
                         "error (also: environment SWARM_DEBUG=1)")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -179,7 +188,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", help="controller name (built-in or plugin)")
     p.set_defaults(func=cmd_check_controller)
 
-    p = sub.add_parser("show-config", help="print the full scenario as TOML")
+    p = sub.add_parser("show-config", help="print the full scenario as TOML, every value "
+                       "commented with its unit and provenance")
     _add_scenario_args(p)
     p.set_defaults(func=cmd_show_config)
 
