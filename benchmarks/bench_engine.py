@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> dict:
         steps = 60 if args.quick else max(100, 400_000 // n)
         s = swarm.apply_overrides(swarm.constant_density_scenario(n, canonical),
                                   [f"time.limit_s={steps * canonical.time.dt!r}",
-                                   "time.record_every_s=1e9"])
+                                   "time.record_every_s=1e7"])
         report["density"].append(rate(s, args.controller, 1 if args.quick else 3))
     report["startup_cached"] = startup(args.controller)
     report["startup_cached"]["target_s"] = 3.0

@@ -111,7 +111,7 @@ def scale_scenario(n: int, pucks: int | None = None, grid: tuple[int, int] | Non
                    steps: int = 1) -> swarm.Scenario:
     """``n`` robots at canonical density; the grid of pucks given, or ~49 n / 2 (capped)."""
     s = swarm.constant_density_scenario(n)
-    over = [f"time.limit_s={steps * s.time.dt!r}", "time.record_every_s=1e9"]
+    over = [f"time.limit_s={steps * s.time.dt!r}", "time.record_every_s=1e7"]
     if grid is None and s.pucks.grid_rows * s.pucks.grid_cols > PUCK_CAP:
         grid = CAP_GRID
     if grid is not None:
