@@ -11,8 +11,8 @@
         track   MODE_HEADING: Kanayama law -> (v, omega); MODE_VELOCITY: as given;
                 both clipped to v_max, omega_max                   kernels/kinematics.py
         move    exact arc, clipped against walls/obstacles/robots kernels/collide.py
-        grip    scoop / put down / Beckers release; held pucks follow
-                                                                   kernels/grip.py
+        grip    swept scoop along the move / put down / Beckers release;
+                held pucks follow                                  kernels/grip.py
         step += 1; stop early on a controller fault, a reached goal, or a
                    full puck-grid cell (the caller grows the grid and goes on)
     record      every `record_steps` steps, by the caller           swarm/run.py
@@ -20,8 +20,8 @@
 ``advance`` runs the whole pipeline in machine code. It takes the
 controller's ``decide`` as a first-class function of the fixed signature
 ``controllers.api.DECIDE_SIG`` and is compiled eagerly for exactly one
-signature, so one cached machine-code loop serves every compiled controller
-(STYLE §4). ``python_advance`` is the same pipeline driven from Python, for
+signature, so one cached machine-code loop serves every compiled controller.
+``python_advance`` is the same pipeline driven from Python, for
 controllers written in Python; both call the same stage kernels.
 
 Every robot is processed in index order in every stage; no stage reads a value
