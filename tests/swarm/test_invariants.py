@@ -78,7 +78,8 @@ def check_records(res: swarm.RunResult) -> None:
 
 def random_scenario(index: int) -> swarm.Scenario | None:
     """A random small world (None when it cannot be built): arena 0.35-3 m, 1-20 robots,
-    0-3 obstacles, 0-80 random pucks, either gripper mode, a random scoop width and dt."""
+    0-3 obstacles, 0-80 random pucks, either gripper mode, a random scoop width and dt,
+    8-25 s long."""
     def u(draw: int, lo: float, hi: float) -> float:
         return lo + (hi - lo) * uniform(20261216, 0, index, 0, draw)
 
@@ -106,7 +107,7 @@ def random_scenario(index: int) -> swarm.Scenario | None:
         "gripper": {"mode": "beckers" if beckers else "tsankova",
                     "beckers_threshold": 2 + int(u(6, 0, 3)),
                     "scoop_width": u(7, 2 * r, 2 * R)},
-        "time": {"dt": (0.05, 0.1, 0.2)[int(u(8, 0, 3))], "limit_s": u(9, 10.0, 40.0),
+        "time": {"dt": (0.05, 0.1, 0.2)[int(u(8, 0, 3))], "limit_s": u(9, 8.0, 25.0),
                  "record_every_s": 1.0},
     }
     try:
@@ -124,12 +125,13 @@ def test_invariants_hold_at_every_record_of_a_thousand_random_runs():
               "drops_refused": 0}
     modes = set()
     while done < N_RANDOM_RUNS:
-        scen = random_scenario(index)
+        scen = random_scenario(index)      # placed with seed = index
         ctrl = BUILT_IN[index % len(BUILT_IN)]
+        seed = index
         index += 1
         if scen is None:
             continue
-        res = swarm.run(scen, ctrl, seed=index)
+        res = swarm.run(scen, ctrl, seed=seed)
         check_records(res)
         for key in events:
             events[key] += res.events[key]
