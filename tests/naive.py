@@ -48,3 +48,28 @@ def sector_counts_atan2(x: float, y: float, theta: float, xy: np.ndarray, holder
                 counts[k] += 1
                 break
     return counts
+
+
+def sector_centroids_atan2(x: float, y: float, theta: float, xy: np.ndarray, holder: np.ndarray,
+                           half_deg: float = 18.0) -> tuple[np.ndarray, np.ndarray]:
+    """Bearing (rad, relative to theta, in (-pi, pi]) and distance (m) of the mean position
+    of each sector's floor pucks, sectors as in ``sector_counts_atan2``; 0 where empty."""
+    members: list[list[tuple[float, float]]] = [[] for _ in range(5)]
+    for (px, py), h in zip(xy, holder, strict=True):
+        if h >= 0 or (px == x and py == y):
+            continue
+        b = math.degrees(math.atan2(py - y, px - x) - theta)
+        b = (b + 180.0) % 360.0 - 180.0
+        for k, c in enumerate(SECTOR_CENTRES_DEG):
+            if c - half_deg < b <= c + half_deg:
+                members[k].append((px, py))
+                break
+    bearing = np.zeros(5)
+    distance = np.zeros(5)
+    for k, pts in enumerate(members):
+        if pts:
+            mx, my = np.mean(np.array(pts), axis=0)
+            a = math.atan2(my - y, mx - x) - theta
+            bearing[k] = math.atan2(math.sin(a), math.cos(a))
+            distance[k] = math.hypot(mx - x, my - y)
+    return bearing, distance

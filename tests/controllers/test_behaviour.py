@@ -72,6 +72,54 @@ def test_immune_forages_toward_cmax_when_holding():
     assert out[CMD_HEADING] == pytest.approx(2 * S)
 
 
+def test_immune_heads_for_the_pucks_of_the_chosen_sector_not_its_centre():
+    # S1's pucks lie 0.5 m away at 85 deg (S1 spans 54-90 deg); the robot stands still
+    bearings = (math.radians(85.0), S, 0.0, -S, -2 * S)
+    obs = make_obs(conc=(0.7, 0.1, 0.1, 0.05, 0.05), holding=1, theta=0.2, bearings=bearings,
+                   xy=(0.4, 0.3))
+    d = Driver(immune.CONTROLLER)
+    out = d.feed(obs, n=15)
+    goal = 0.2 + math.radians(85.0)
+    assert d.memory[immune.MEM_GOAL_X] == pytest.approx(0.4 + 0.5 * math.cos(goal))
+    assert d.memory[immune.MEM_GOAL_Y] == pytest.approx(0.3 + 0.5 * math.sin(goal))
+    assert d.memory[immune.MEM_WINNER] == immune.AB_GO + 0
+    assert out[CMD_HEADING] == pytest.approx(goal)
+    # the former rule: S1's centre, 72 deg
+    d = Driver(immune.CONTROLLER, steer_to_pucks=0.0)
+    out = d.feed(obs, n=15)
+    assert out[CMD_HEADING] == pytest.approx(0.2 + 2 * S)
+
+
+def test_immune_re_aims_at_the_goal_point_as_it_moves_until_within_reach():
+    d = Driver(immune.CONTROLLER, steer_period_s=100.0)
+    d.feed(make_obs(conc=(0, 0, 1, 0, 0), bearings=(0, 0, 0.1, 0, 0), distance=0.4), n=1)
+    gx, gy = d.memory[immune.MEM_GOAL_X], d.memory[immune.MEM_GOAL_Y]
+    assert (gx, gy) == pytest.approx((0.4 * math.cos(0.1), 0.4 * math.sin(0.1)))
+    # the robot has moved to (0.2, -0.1): the goal now lies at atan2(gy + 0.1, gx - 0.2)
+    d.feed(make_obs(xy=(0.2, -0.1)), n=1)
+    assert d.memory[immune.MEM_GOAL_HEADING] == pytest.approx(math.atan2(gy + 0.1, gx - 0.2))
+    # within goal_reach_m of the point the heading is kept
+    kept = d.memory[immune.MEM_GOAL_HEADING]
+    d.feed(make_obs(xy=(gx - 0.01, gy + 0.02)), n=1)
+    assert d.memory[immune.MEM_GOAL_HEADING] == kept
+
+
+def test_concentration_can_head_for_the_pucks_bearing():
+    bearings = (0.0, 0.0, 0.0, math.radians(-50.0), 0.0)
+    obs = make_obs(conc=(0.1, 0.1, 0.1, 0.6, 0.1), holding=1, theta=0.3, bearings=bearings)
+    out = Driver(registry.get("concentration"), steer_to_pucks=1.0).feed(obs)
+    assert out[CMD_HEADING] == pytest.approx(0.3 - math.radians(50.0))
+    out = Driver(registry.get("concentration")).feed(obs)      # default: the sector's centre
+    assert out[CMD_HEADING] == pytest.approx(0.3 - S)
+
+
+@pytest.mark.parametrize("name", ["concentration", "immune", "immune_amygdala_advisor"])
+@pytest.mark.parametrize("bad", [0.5, -1.0, float("nan")])
+def test_steer_to_pucks_must_be_0_or_1(name, bad):
+    with pytest.raises(ValueError, match="steer_to_pucks.*must be 0"):
+        registry.get(name).make_params(steer_to_pucks=bad)
+
+
 def test_frustration_rises_when_boxed_in_and_decays_in_the_open():
     d = Driver(ia.CONTROLLER)
     p = d.params
