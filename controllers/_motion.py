@@ -241,6 +241,25 @@ def sector_of_bearing(bearing, sector_step):
     return int(2 - k)
 
 
+@njit(cache=True, _nrt=False)
+def goal_point(x, y, theta, bearing, distance):
+    """World point (m) at ``distance`` and ``bearing`` (relative to the heading theta) from
+    (x, y): where a sector's pucks' centroid lies (``OBS_CONC_BEARING``, ``OBS_CONC_DISTANCE``)."""
+    a = theta + bearing
+    return x + distance * math.cos(a), y + distance * math.sin(a)
+
+
+@njit(cache=True, _nrt=False)
+def pursue(gx, gy, x, y, reach, heading):
+    """World heading from (x, y) toward the goal point (gx, gy); within ``reach`` m of it,
+    ``heading`` is kept (passing over the point must not turn the robot round)."""
+    dx = gx - x
+    dy = gy - y
+    if dx * dx + dy * dy > reach * reach:
+        return math.atan2(dy, dx)
+    return heading
+
+
 def validate_rule_params(controller: str, p) -> None:  # noqa: ANN001
     """Range checks of the rule parameters random_walk and concentration share."""
     checks = [

@@ -10,17 +10,20 @@ chapter; SPEC §2.2]:
 4. otherwise steer by the detectors: holding -> head for the sector of maximum
    C_i (drop where pucks are dense), empty -> head for the sector of minimum
    non-zero C_i (pick up where they are sparse). The commanded heading is the
-   chosen sector's centre (or, with ``steer_to_pucks`` = 1, the bearing of the
-   centroid of its pucks, ``OBS_CONC_BEARING``), fixed as a world heading when chosen and kept for
+   chosen sector's centre, fixed as a world heading when chosen and kept for
    ``steer_period_s`` before the detectors are read again (re-reading every
    step makes the robot chase the sector boundaries round in circles: turning
    toward the sparsest sector brings a sparser one in at the edge). Equal
    readings go to the sector closest to straight ahead (S3, S2, S4, S1, S5).
+   With ``steer_to_pucks`` = 1 the goal is instead the centroid of the chosen
+   sector's pucks (``OBS_CONC_BEARING``, ``OBS_CONC_DISTANCE``), a world point
+   the heading re-aims at every step until within ``goal_reach_m`` of it.
 5. no puck in any sector (all C_i = 0) -> random_walk's rule 4 (straight, a
    random heading change every ``wander_period_s``).
 
-Memory: the shared motion phase machine (``controllers._motion``) and the step
-of the next random heading change.
+Memory: the shared motion phase machine (``controllers._motion``), the step
+of the next random heading change and of the next reading of the detectors,
+and the goal point of ``steer_to_pucks``.
 """
 
 from __future__ import annotations
@@ -39,10 +42,13 @@ from controllers.api import (
     GRIP_PICK,
     OBS_CONC,
     OBS_CONC_BEARING,
+    OBS_CONC_DISTANCE,
     OBS_DT,
     OBS_HOLDING,
     OBS_IR,
     OBS_THETA,
+    OBS_X,
+    OBS_Y,
     Controller,
     field_index,
 )
@@ -65,6 +71,8 @@ class Params(NamedTuple):
     steer_period_s: float = 3.0        # s a chosen sector heading is kept [default]
     steer_to_pucks: float = 0.0        # 1: head for the chosen sector's pucks; 0: its centre
     #                                    [default]
+    goal_reach_m: float = 0.05         # m from the pucks' centroid at which the robot stops
+    #                                    re-aiming at it and keeps its heading [default]
 
 
 _CRUISE = field_index(Params, "cruise_speed")
@@ -79,16 +87,22 @@ _DROP_MAX = field_index(Params, "drop_turn_max_deg")
 _TURN_TOL = field_index(Params, "turn_tol_deg")
 _STEER_PERIOD = field_index(Params, "steer_period_s")
 _TO_PUCKS = field_index(Params, "steer_to_pucks")
+_REACH = field_index(Params, "goal_reach_m")
 
 MEM_NEXT_WANDER = mo.MOTION_MEMORY     # step of the next random heading change
 MEM_NEXT_STEER = mo.MOTION_MEMORY + 1  # step from which the detectors are read again
-N_MEMORY = mo.MOTION_MEMORY + 2
+MEM_GOAL_X = mo.MOTION_MEMORY + 2      # world point of the pucks steered to (steer_to_pucks)
+MEM_GOAL_Y = mo.MOTION_MEMORY + 3
+MEM_HAS_GOAL = mo.MOTION_MEMORY + 4    # 1 while the cruise heading re-aims at that point
+N_MEMORY = mo.MOTION_MEMORY + 5
 _D2R = math.pi / 180.0
 _SECTOR_STEP = mo.SECTOR_STEP
 
 
 def validate(p: Params) -> None:
     mo.validate_rule_params("concentration", p)
+    if not p.goal_reach_m >= 0:
+        raise ValueError(f"concentration.goal_reach_m = {p.goal_reach_m!r}: must be >= 0 m")
     if not p.steer_period_s > 0:
         raise ValueError(f"concentration.steer_period_s = {p.steer_period_s!r}: must be > 0 s")
     if p.steer_to_pucks not in (0.0, 1.0):
@@ -113,6 +127,7 @@ def decide(obs, memory, params, seed, robot, step, out):
         # rule 3 (and Beckers' release): put down, back off, random turn
         grip = GRIP_DROP
         memory[MEM_NEXT_STEER] = 0.0  # read the detectors again after the turn
+        memory[MEM_HAS_GOAL] = 0.0
         mo.drop_back_off(memory, theta, dt, rng.uniform(seed, STREAM, robot, step, 0),
                          rng.uniform(seed, STREAM, robot, step, 1), params[_BACKOFF_S],
                          params[_DROP_MIN] * _D2R, params[_DROP_MAX] * _D2R)
@@ -122,15 +137,25 @@ def decide(obs, memory, params, seed, robot, step, out):
                                      rng.uniform(seed, STREAM, robot, step, 3),
                                      params[_AVOID_MIN] * _D2R, params[_AVOID_MAX] * _D2R)
         mo.start_turn(memory, target)
+        memory[MEM_HAS_GOAL] = 0.0
     elif memory[mo.MEM_PHASE] == mo.PHASE_CRUISE and step >= memory[MEM_NEXT_STEER]:
         if holding:
             s = mo.sector_of_max(obs, OBS_CONC)
         else:
             s = mo.sector_of_min_nonzero(obs, OBS_CONC)
+        memory[MEM_HAS_GOAL] = 0.0
         if s >= 0:
-            # rule 4: head for the chosen sector (its centre, or its pucks' centroid)
-            b = obs[OBS_CONC_BEARING + s] if params[_TO_PUCKS] != 0.0 else \
-                mo.sector_centre(s, _SECTOR_STEP)
+            # rule 4: head for the chosen sector: its centre, or its pucks' centroid (a point
+            # the heading re-aims at every step, below)
+            if params[_TO_PUCKS] != 0.0:
+                b = obs[OBS_CONC_BEARING + s]
+                gx, gy = mo.goal_point(obs[OBS_X], obs[OBS_Y], theta, b,
+                                       obs[OBS_CONC_DISTANCE + s])
+                memory[MEM_GOAL_X] = gx
+                memory[MEM_GOAL_Y] = gy
+                memory[MEM_HAS_GOAL] = 1.0
+            else:
+                b = mo.sector_centre(s, _SECTOR_STEP)
             mo.cruise(memory, theta + b)
             memory[MEM_NEXT_STEER] = step + max(1, round(params[_STEER_PERIOD] / dt))
             memory[MEM_NEXT_WANDER] = step + max(1, round(params[_WANDER_PERIOD] / dt))
@@ -139,6 +164,9 @@ def decide(obs, memory, params, seed, robot, step, out):
             u = 2.0 * rng.uniform(seed, STREAM, robot, step, 4) - 1.0
             mo.cruise(memory, memory[mo.MEM_TARGET] + u * params[_WANDER_MAX] * _D2R)
             memory[MEM_NEXT_WANDER] = step + max(1, round(params[_WANDER_PERIOD] / dt))
+    elif memory[mo.MEM_PHASE] == mo.PHASE_CRUISE and memory[MEM_HAS_GOAL] != 0.0:
+        mo.cruise(memory, mo.pursue(memory[MEM_GOAL_X], memory[MEM_GOAL_Y], obs[OBS_X],
+                                    obs[OBS_Y], params[_REACH], memory[mo.MEM_TARGET]))
     if grip == GRIP_KEEP and not holding and memory[mo.MEM_PHASE] == mo.PHASE_CRUISE:
         grip = GRIP_PICK  # rule 2 (not while backing away from a puck just put down)
     mo.act(memory, obs, params[_CRUISE], params[_BACKOFF_SPEED], params[_TURN_TOL] * _D2R, out)

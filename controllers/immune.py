@@ -345,9 +345,10 @@ def goal_sense(obs, memory, params, step):
         if s >= 0:
             if to_pucks:
                 heading = theta + obs[OBS_CONC_BEARING + s]
-                d = obs[OBS_CONC_DISTANCE + s]
-                memory[MEM_GOAL_X] = x + d * math.cos(heading)
-                memory[MEM_GOAL_Y] = y + d * math.sin(heading)
+                gx, gy = mo.goal_point(x, y, theta, obs[OBS_CONC_BEARING + s],
+                                       obs[OBS_CONC_DISTANCE + s])
+                memory[MEM_GOAL_X] = gx
+                memory[MEM_GOAL_Y] = gy
             else:
                 heading = theta + mo.sector_centre(s, _SECTOR_STEP)
             memory[MEM_GOAL_HEADING] = wrap_angle(heading)
@@ -360,10 +361,8 @@ def goal_sense(obs, memory, params, step):
         memory[MEM_GOAL_BEARING] = 0.0
         return
     if to_pucks:
-        dx = memory[MEM_GOAL_X] - x
-        dy = memory[MEM_GOAL_Y] - y
-        if dx * dx + dy * dy > params[_REACH] * params[_REACH]:
-            memory[MEM_GOAL_HEADING] = math.atan2(dy, dx)
+        memory[MEM_GOAL_HEADING] = mo.pursue(memory[MEM_GOAL_X], memory[MEM_GOAL_Y], x, y,
+                                             params[_REACH], memory[MEM_GOAL_HEADING])
     b = wrap_angle(memory[MEM_GOAL_HEADING] - theta)
     memory[MEM_GOAL_BEARING] = b
     memory[MEM_GOAL_SECTOR] = mo.sector_of_bearing(b, _SECTOR_STEP)

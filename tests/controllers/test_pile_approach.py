@@ -1,4 +1,4 @@
-"""The immune family reaches a pile at a wide bearing instead of circling it.
+"""The immune family (and concentration) reach a pile at a wide bearing instead of missing it.
 
 A pile of 7 pucks 0.25 m away at 72 deg to one side of the heading, one lone puck
 far behind (so the pucks do not start as one cluster). With its goal at the pile's
@@ -16,7 +16,8 @@ from controllers.api import params_to_array
 from swarm.run import World, own_memory, resolve_controller
 from swarm.step import compiled_advance
 
-FAMILY = ("immune", "immune_amygdala", "immune_amygdala_advisor")
+#: the immune family, and concentration, which has the same switch
+STEERING = ("immune", "immune_amygdala", "immune_amygdala_advisor", "concentration")
 X0, Y0 = 0.75, 0.75
 
 
@@ -47,7 +48,7 @@ def first_pickup_s(name: str, scen: swarm.Scenario, steer_to_pucks: float,
     return math.inf
 
 
-@pytest.mark.parametrize("name", FAMILY)
+@pytest.mark.parametrize("name", STEERING)
 @pytest.mark.parametrize("bearing", [-72.0, 72.0, -85.0])
 def test_the_family_reaches_a_pile_at_a_wide_bearing(name, bearing):
     t = first_pickup_s(name, pile_world(bearing, 0.25), 1.0, limit_s=20.0)
@@ -55,8 +56,8 @@ def test_the_family_reaches_a_pile_at_a_wide_bearing(name, bearing):
     assert t <= 5.0
 
 
-@pytest.mark.parametrize("name", FAMILY)
+@pytest.mark.parametrize("name", STEERING)
 def test_the_sector_centre_rule_misses_that_pile(name):
     # the contrast that makes the test above mean something: the former rule, same world
-    # (it first scoops after 15.7 s, on a later pass)
+    # (its first scoop comes after 15.7 s for the immune family, 38.4 s for concentration)
     assert first_pickup_s(name, pile_world(-72.0, 0.25), 0.0, limit_s=10.0) == math.inf
