@@ -19,8 +19,14 @@ def test_evolve_toy_runs_then_replay_prints_the_fitness(tmp_path, capsys):
     assert ch.stage == "second" and ch.active.all()
     capsys.readouterr()
     assert main(["replay", str(champ)]) == 0
-    printed = capsys.readouterr().out
-    assert f"fitness {ch.fitness:.3f}"[:12] in printed or "fitness" in printed
+    printed = capsys.readouterr().out.splitlines()
+    # the toy's fitness by hand: minus the squared distance to genes 0.1 (i - 4), plus
+    # 1e-3 times the episode's uniform draw (seed 0)
+    from swarm.kernels import rng
+    d2 = sum((g - 0.1 * (i - 4)) ** 2 for i, g in enumerate(ch.genome))
+    want = -d2 + 1e-3 * rng.uniform(0, rng.STREAM_PLUGIN, -1, 0, 0)
+    assert printed[0].startswith("fitness ")
+    assert float(printed[0].split()[1]) == pytest.approx(want, abs=1e-6)
     assert json.loads((out / "runs.json").read_text())["generations"] == [3, 3]
 
 

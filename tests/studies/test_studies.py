@@ -107,9 +107,18 @@ def test_group_size_verdict_reads_the_shape_of_the_medians():
 
 
 def test_group_size_smoke(tmp_path):
-    out = group_size.main(tmp_path, smoke=True, opts=SERIAL, run_fn=FAKE)
+    out = group_size.main(tmp_path, smoke=True, runs=5, opts=SERIAL, run_fn=FAKE)
     text = (out / "summary.md").read_text()
-    assert "## Optimum" in text and "smallest median time at" in text
+    # the optimum named in the summary is the size with the smallest median of results.csv
+    # (censored runs as +inf; ties to the smaller group), computed here with numpy
+    times = _times(out)
+    assert sorted(times) == ["robots_1", "robots_2", "robots_3"]
+    assert all(len(t) == 5 for t in times.values())
+    medians = {int(g.split("_")[1]): float(np.median(t)) for g, t in times.items()}
+    finite = {n: m for n, m in medians.items() if math.isfinite(m)}
+    assert finite, "the fake finishes most smoke runs"
+    best = min(finite, key=lambda n: (finite[n], n))
+    assert f"smallest median time at **{best} robots**" in text
     _pngs_decode(out, ["time_vs_group_size.png", "foraging_times.png"])
 
 
@@ -140,14 +149,33 @@ def test_clearance_of_hand_placed_points():
     np.testing.assert_allclose(navigation.clearance(pts, scen), [0.10, 0.05, 0.05], atol=1e-12)
 
 
-@pytest.mark.parametrize("module", [compare_controllers, group_size, navigation])
-def test_every_study_has_a_group_scenario_for_animation(module, tmp_path):
-    out = module.main(tmp_path, smoke=True, opts=SERIAL, run_fn=FAKE)
+def _rerun_matches_run_file(out, module, group, run, index=0):
+    """The run file of (group, index) equals a direct call of ``run`` on the study's
+    group scenario (from its manifest) with that run's seed."""
     import json
 
     man = json.loads((out / "manifest.json").read_text())
-    scen = module.group_scenario(man["config"], man["groups"][-1])
-    assert scen.time.limit_s > 0
+    stored = json.loads((out / "runs" / group / f"{index:05d}.json").read_text())
+    scen = module.group_scenario(man["config"], group)
+    res = run(scen, stored["controller"], seed=stored["seed"])
+    ft = res.foraging_time_s
+    assert stored["result"]["foraging_time_s"] == (None if math.isnan(ft) else ft)
+    assert stored["result"]["censored"] == bool(res.censored)
+    assert stored["result"]["n_steps"] == int(res.n_steps)
+    assert stored["timeseries"]["n_clusters"] == [int(v) for v in res.records.n_clusters]
+    return scen
+
+
+@pytest.mark.parametrize("module", [compare_controllers, group_size, navigation])
+def test_every_study_has_a_group_scenario_for_animation(module, tmp_path):
+    import fake_engine
+
+    out = module.main(tmp_path, smoke=True, opts=SERIAL, run_fn=FAKE)
+    groups = sorted(p.name for p in (out / "runs").iterdir())
+    for group in groups:
+        scen = _rerun_matches_run_file(out, module, group, fake_engine.run)
+        if module is group_size:
+            assert scen.robots.count == int(group.removeprefix("robots_"))
 
 
 def test_cli_runs_the_real_engine_then_redraws_and_animates(tmp_path, capsys):
@@ -161,6 +189,9 @@ def test_cli_runs_the_real_engine_then_redraws_and_animates(tmp_path, capsys):
     else:  # until every controller is registered, run the ones that are
         names = tuple(n for n in compare_controllers.METHODS if n in registry.names())
         compare_controllers.main(out, smoke=True, opts=SERIAL, controllers=names)
+    # the study's stored run equals the engine called directly on the same scenario and seed
+    import swarm
+    _rerun_matches_run_file(out, compare_controllers, "random_walk", swarm.run, index=1)
     (out / "clusters_over_time.png").unlink()
     assert study_cli.main(["plot", str(out)]) == 0
     assert (out / "clusters_over_time.png").exists()
