@@ -71,7 +71,10 @@ OBS_V_MAX = 25           # m/s
 OBS_OMEGA_MAX = 26       # rad/s
 OBS_SECTOR_HALF = 27     # rad, half-width of one sensor sector
 OBS_GRIP_MODE = 28       # 0: the gripper obeys commands (Tsankova); 1: Beckers' threshold scoop
-OBS_SIZE = 29
+OBS_CONC_BEARING = 29    # 5 bearings (rad, relative to the heading) of the centroid of the
+#                          pucks each C_i counts, S1 .. S5; 0 where a sector is empty
+OBS_CONC_DISTANCE = 34   # 5 distances (m) from the robot's centre to those centroids; 0 if empty
+OBS_SIZE = 39
 
 N_SECTORS = 5
 
@@ -79,8 +82,10 @@ N_SECTORS = 5
 SECTOR_CENTRES = tuple(math.radians(a) for a in (72.0, 36.0, 0.0, -36.0, -72.0))
 
 # ---- optional senses ----------------------------------------------------------
-#: The whole-arena puck-concentration detectors (``OBS_CONC``): the one sense whose
-#: cost grows with the number of pucks (docs/engine.md, "Senses").
+#: The whole-arena puck-concentration detectors (``OBS_CONC``, and the bearing and distance
+#: of the centroid of the pucks each sector counts, ``OBS_CONC_BEARING``,
+#: ``OBS_CONC_DISTANCE``): the one sense whose cost grows with the number of pucks
+#: (docs/engine.md, "Senses").
 SENSE_CONCENTRATION = "concentration"
 #: Senses the engine computes only for controllers that declare them in ``senses``;
 #: the slots of an undeclared sense read 0. Every other slot is always filled.
@@ -221,11 +226,15 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
     its shape and stays finite, and that two passes with the same seed agree
     bit for bit, and that its commands do not change when an optional sense
     reads 0 wherever the engine would not compute it (left out of ``senses``, or
-    not requested by the robot's previous ``out[CMD_SENSE]``). Raises
-    ``AssertionError`` with what is wrong.
+    not requested by the robot's previous ``out[CMD_SENSE]``). Before all that, a
+    compiled ``decide`` recompiled with numba's bounds checking runs in a short
+    live episode (``check_bounds``). Raises ``AssertionError`` with what is wrong.
     """
     from swarm.kernels import rng
 
+    # first, with bounds checking: a write past ``out`` must be caught before the
+    # unchecked passes below could corrupt memory with it
+    check_bounds(ctrl, n_robots=n_robots, n_steps=min(n_steps, 100), seed=seed)
     params = ctrl.make_params()
     p = params_to_array(params)
 
@@ -249,6 +258,8 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
                 _synthetic_obs(obs, seed, r, step, rng)
                 if honour_requests and not int(declared) & int(wanted[r]) & SENSE_BIT_CONCENTRATION:
                     obs[OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
+                    obs[OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS] = 0.0
+                    obs[OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS] = 0.0
                 out[:] = np.nan
                 out[CMD_SENSE] = declared   # as the engine does before every call
                 ctrl.decide(obs, memory[r], p, seed, r, step, out)
@@ -283,14 +294,63 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
         raise AssertionError(f"{ctrl.name}: decide reads concentration, {why}")
 
 
+def bounds_checked_decide(ctrl: Any) -> Any:
+    """``ctrl.decide`` recompiled with numba's bounds checking (an index past an array,
+    e.g. a write past the command row, raises ``IndexError`` instead of corrupting
+    memory); None for a Python controller (Python checks every index itself). The
+    helpers it calls keep their own compilation; set ``NUMBA_BOUNDSCHECK=1`` before
+    starting Python to check those too."""
+    py_func = getattr(ctrl.decide, "py_func", None)
+    if not getattr(ctrl, "compiled", True) or py_func is None:
+        return None
+    from numba import njit
+
+    return njit(DECIDE_SIG, boundscheck=True)(py_func)
+
+
+def check_bounds(ctrl: Any, n_robots: int = 3, n_steps: int = 100, seed: int = 7) -> None:
+    """Run the controller's bounds-checked ``decide`` in a short live episode of the
+    canonical task (observations from the engine's own sensing, commands applied by its
+    own stages); ``AssertionError`` naming robot and step on an out-of-bounds index."""
+    decide = bounds_checked_decide(ctrl)
+    if decide is None:
+        return
+    from swarm.run import World
+    from swarm.scenario import Scenario, apply_overrides
+
+    params = ctrl.make_params()
+    p = params_to_array(params)
+    scen = apply_overrides(Scenario(), [f"robots.count={n_robots}"])
+    world = World(scen, seed, check_senses(ctrl.name, getattr(ctrl, "senses", OPTIONAL_SENSES)))
+    memory = np.array(ctrl.init_memory(params, n_robots), dtype=np.float64, order="C")
+    cmd = np.empty((n_robots, CMD_SIZE))
+    for step in range(n_steps):
+        obs = world.sense(step)
+        for r in range(n_robots):
+            cmd[r] = np.nan
+            cmd[r, CMD_SENSE] = world.wp.sense_mask
+            try:
+                decide(obs[r], memory[r], p, seed, r, step, cmd[r])
+            except IndexError as exc:
+                raise AssertionError(f"{ctrl.name}: decide indexes past an array at robot "
+                                     f"{r}, step {step} (numba bounds check: {exc}); in a "
+                                     "run this corrupts memory") from exc
+        if not np.all(np.isfinite(cmd)):
+            return   # an invalid command: the checks above report it; nothing to apply
+        world.act(cmd)
+
+
 def _synthetic_obs(obs: np.ndarray, seed: int, robot: int, step: int, rng: Any) -> None:
     """A plausible random observation for the conformance check."""
-    u = [rng.uniform(seed, 250, robot, step, k) for k in range(16)]
+    u = [rng.uniform(seed, 250, robot, step, k) for k in range(26)]
     obs[:] = 0.0
     for i in range(N_SECTORS):
         obs[OBS_IR + i] = 1.0 if u[i] < 0.15 else 0.0
     c = np.array(u[5:10])
     obs[OBS_CONC:OBS_CONC + N_SECTORS] = c / c.sum()
+    for i in range(N_SECTORS):   # a bearing inside each sector (half-width 18 deg)
+        obs[OBS_CONC_BEARING + i] = SECTOR_CENTRES[i] + math.radians(18.0) * (2.0 * u[16 + i] - 1.0)
+        obs[OBS_CONC_DISTANCE + i] = 0.05 + 1.0 * u[21 + i]
     obs[OBS_HOLDING] = 1.0 if u[10] < 0.5 else 0.0
     obs[OBS_PUCK_AHEAD] = float(int(u[11] * 3))
     obs[OBS_CLUSTER_AHEAD] = obs[OBS_PUCK_AHEAD] * (1 + int(u[12] * 5))
