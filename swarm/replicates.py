@@ -300,10 +300,12 @@ def pending_tasks(out: Path, tasks: Sequence[RunTask], retry_failed: bool = Fals
 
 
 def _trace_ok(out: Path, t: RunTask) -> bool:
+    import zipfile
+
     try:
         with np.load(trace_path(out, t.group, t.index)) as z:
             return all(name in z.files for name in TRACE_FIELDS)
-    except (OSError, ValueError, EOFError):
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
         return False
 
 

@@ -496,7 +496,7 @@ def read_scenario_text(path: str | Path) -> str:
     except OSError as err:
         raise ScenarioError(f"{path}: cannot read the scenario file: {err.strerror}") from None
     try:
-        return raw.decode("utf-8")
+        return raw.decode("utf-8-sig")   # a byte-order mark (some editors write one) is fine
     except UnicodeDecodeError as err:
         line = raw[:err.start].count(b"\n") + 1
         raise ScenarioError(f"{path}: not a text (UTF-8) file: an invalid byte at line "
