@@ -62,6 +62,11 @@ MAX_CELL_CAPACITY = 1 << 16
 MAX_STEPS = 1.0e9
 #: robot-steps of one run (robots x steps; about 10 h at ~360 ns per robot-step).
 MAX_ROBOT_STEPS = 1.0e11
+#: pairs of discs tested when robots and pucks are placed at random (each placement
+#: tests the earlier ones: about count**2 / 2 pairs per kind).
+MAX_PLACEMENT_PAIRS = 1.0e8
+#: area fraction discs can cover at most (hexagonal packing, pi / sqrt(12)).
+MAX_PACKING = math.pi / math.sqrt(12.0)
 #: bytes a run may hold in memory (world, grids and records): 8 GiB.
 MAX_MEMORY_BYTES = 8 * 2 ** 30
 #: nesting depth of a scenario file's tables and arrays.
@@ -256,6 +261,11 @@ class Scenario(_Section):
             raise ValueError(f"robots.radius: {R} m does not fit the {w} x {h} m arena "
                              f"(needs < {min(w, h) / 2})")
         check_cost(self)
+        g = self.gripper
+        if g.mode == "beckers" and g.beckers_threshold > max(puck_count(self) + 1, 3):
+            raise ValueError(f"gripper.beckers_threshold: {g.beckers_threshold} pucks can never "
+                             f"gather in the scoop of a world with {puck_count(self)} pucks; "
+                             f"valid: [2, {max(puck_count(self) + 1, 3)}]")
         r = self.pucks.radius
         pts = puck_layout_points(self)
         if pts is not None and len(pts):
@@ -288,6 +298,7 @@ class Cost(NamedTuple):
     steps: int
     robot_steps: float
     memory_bytes: float
+    placement_pairs: float = 0.0
 
 
 def puck_count(s: Scenario) -> int:
@@ -315,13 +326,31 @@ def estimate_cost(s: Scenario) -> Cost:
     robot_bytes = n * (8 * 32 + 8 * held)           # ~30 float64/int64 columns + slots
     puck_bytes = max(p, 1) * (8 * 12 + 4 * s.engine.puck_cell_capacity)
     record_bytes = records * (n * 4 * 8 + p * (2 * 8 + 3 * 4))
-    return Cost(int(steps), float(steps) * n, float(robot_bytes + puck_bytes + record_bytes))
+    random_robots = n if s.robots.start_poses is None else 0
+    random_pucks = p if s.pucks.layout == "random" else 0
+    pairs = (random_robots ** 2 + random_pucks ** 2) / 2.0
+    return Cost(int(steps), float(steps) * n, float(robot_bytes + puck_bytes + record_bytes),
+                pairs)
 
 
 def check_cost(s: Scenario) -> None:
     """Refuse, with one line, a scenario whose run would exceed the bounds of
     docs/models.md ("Limits"): ``MAX_STEPS``, ``MAX_ROBOT_STEPS``, ``MAX_MEMORY_BYTES``."""
     c = estimate_cost(s)
+    w, h = s.arena.width, s.arena.height
+    for what, count, radius in (("robots", s.robots.count, s.robots.radius),
+                                ("pucks", puck_count(s), s.pucks.radius)):
+        free = max(w - 2 * radius, 0.0) * max(h - 2 * radius, 0.0)
+        cover = count * math.pi * radius ** 2 / free if free > 0 else math.inf
+        if cover > MAX_PACKING and (what == "robots" or s.pucks.layout == "random"):
+            raise ValueError(f"{what}.count: could not place {count} {what} of radius {radius} m "
+                             f"without overlap: they would cover {cover:.3g} of the {w} x {h} m "
+                             f"arena, more than discs can ({MAX_PACKING:.3f})")
+    if c.placement_pairs > MAX_PLACEMENT_PAIRS:
+        raise ValueError(f"run cost: placing {s.robots.count} robots and the pucks at random "
+                         f"tests about {c.placement_pairs:.3g} pairs, over the limit of "
+                         f"{MAX_PLACEMENT_PAIRS:.3g}; give robots.start_poses, use the grid or "
+                         "custom puck layout, or place fewer")
     if c.robot_steps > MAX_ROBOT_STEPS:
         raise ValueError(f"run cost: {s.robots.count} robots x {c.steps} steps = "
                          f"{c.robot_steps:.3g} robot-steps exceed the limit of "

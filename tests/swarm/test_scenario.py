@@ -58,7 +58,7 @@ def test_more_robots_than_fit_are_refused_after_bounded_tries():
 def test_a_random_layout_that_does_not_fit_is_refused():
     s = swarm.apply_overrides(swarm.Scenario(), ["pucks.layout='random'", "pucks.count=3000",
                                                  "pucks.placement_tries=50"])
-    with pytest.raises(ScenarioError, match=r"pucks\.count: could not place puck"):
+    with pytest.raises(ScenarioError, match=r"pucks\.count: could not place"):
         swarm.run(s, "random_walk", seed=1)
 
 
