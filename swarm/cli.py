@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 #: Run seeds are unsigned 63-bit integers: [0, 2**63).
-SEED_LIMIT = 2 ** 63
+SEED_LIMIT = 2 ** 63   # = swarm.run.SEED_LIMIT (not imported: the engine loads slowly)
 
 
 def seed_arg(text: str) -> int:
