@@ -240,8 +240,11 @@ def cli(study_module: Any, name: str, argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog=f"python -m studies.{name}",
                                  description=(study_module.__doc__ or "").split("\n\n")[0])
     add_exec_arguments(ap)
+    ap.add_argument("--debug", action="store_true", help="show the full traceback of an error")
     args = ap.parse_args(argv)
-    return run_from_args(study_module, name, args)
+    from swarm.cli import run_command  # errors on one line, as under ``swarm study``
+
+    return run_command(lambda a: run_from_args(study_module, name, a), args)
 
 
 def run_from_args(study_module: Any, name: str, args: argparse.Namespace) -> int:
