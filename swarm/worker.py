@@ -201,7 +201,22 @@ def report_start() -> None:
         _write_msg(_start_pending.pop(), (_STARTED, None))
 
 
+def _die_with_parent() -> None:
+    """Linux: have the kernel kill this process when its parent dies, so a task that
+    hangs cannot outlive a study that was killed."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL))   # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
+    if os.getppid() == 1:   # the parent died before the call above
+        os._exit(1)
+
+
 def _child(fd_in: int, fd_out: int) -> None:
+    _die_with_parent()
     sys.path[:] = _read_msg(fd_in)
     import importlib
 
