@@ -20,7 +20,7 @@ from typing import Any
 from swarm.cli_help import Parser
 
 #: Run seeds are unsigned 63-bit integers: [0, 2**63).
-SEED_LIMIT = 2 ** 63
+SEED_LIMIT = 2 ** 63   # = swarm.run.SEED_LIMIT (not imported: the engine loads slowly)
 
 
 def seed_arg(text: str) -> int:
