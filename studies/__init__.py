@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-STUDIES = ("compare_controllers", "group_size", "navigation")
+STUDIES = ("compare_controllers", "group_size", "navigation", "sensitivity")
 
 
 def get(name: str) -> ModuleType:
