@@ -301,8 +301,7 @@ def summarize(out: str | Path) -> str:
              f"{cfg['root_seed']}; time limit {limit_min:.0f} min; mechanism traced over the "
              f"first {cfg['trace_h']:g} h of every run"
              + ("; SMOKE mode (tiny task, not a result)" if cfg.get("smoke") else ""),
-             f"- commit {man['git'].get('commit')}"
-             + (" (uncommitted changes)" if man["git"].get("dirty") else ""), "",
+             f"- code: {_common.code_line(man)}", "",
              "One factor at a time around the canonical setting (scoop opening 3 puck radii, "
              "cruise 0.1 m/s, puck-ahead half-angle 30°, dt 0.1 s).", "",
              "| factor | value | runs | censored | median (min) | 95 % CI | pick-ups traced | "
