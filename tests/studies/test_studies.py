@@ -109,7 +109,9 @@ def test_group_size_verdict_reads_the_shape_of_the_medians():
 def test_group_size_smoke(tmp_path):
     out = group_size.main(tmp_path, smoke=True, opts=SERIAL, run_fn=FAKE)
     text = (out / "summary.md").read_text()
-    assert "## Optimum" in text and "smallest median time at" in text
+    for geometry in group_size.GEOMETRIES:    # one section, optimum and verdict each
+        section = text.split(f"## Geometry `{geometry}`")[1].split("## Geometry")[0]
+        assert "smallest median time at" in section and "**Claim:" in section
     _pngs_decode(out, ["time_vs_group_size.png", "foraging_times.png"])
 
 
