@@ -109,16 +109,21 @@ def test_group_size_verdict_reads_the_shape_of_the_medians():
 def test_group_size_smoke(tmp_path):
     out = group_size.main(tmp_path, smoke=True, runs=5, opts=SERIAL, run_fn=FAKE)
     text = (out / "summary.md").read_text()
-    # the optimum named in the summary is the size with the smallest median of results.csv
-    # (censored runs as +inf; ties to the smaller group), computed here with numpy
+    # per geometry, the optimum named in the summary is the size with the smallest median of
+    # results.csv (censored runs as +inf; ties to the smaller group), computed here with numpy
     times = _times(out)
-    assert sorted(times) == ["robots_1", "robots_2", "robots_3"]
+    assert sorted(times) == sorted(group_size.group_name(g, n) for g in group_size.GEOMETRIES
+                                   for n in (1, 2, 3))
     assert all(len(t) == 5 for t in times.values())
-    medians = {int(g.split("_")[1]): float(np.median(t)) for g, t in times.items()}
-    finite = {n: m for n, m in medians.items() if math.isfinite(m)}
-    assert finite, "the fake finishes most smoke runs"
-    best = min(finite, key=lambda n: (finite[n], n))
-    assert f"smallest median time at **{best} robots**" in text
+    for geometry in group_size.GEOMETRIES:
+        section = text.split(f"## Geometry `{geometry}`")[1].split("## Geometry")[0]
+        medians = {n: float(np.median(times[group_size.group_name(geometry, n)]))
+                   for n in (1, 2, 3)}
+        finite = {n: m for n, m in medians.items() if math.isfinite(m)}
+        assert finite, "the fake finishes most smoke runs"
+        best = min(finite, key=lambda n: (finite[n], n))
+        assert f"smallest median time at **{best} robots**" in section
+        assert "**Claim:" in section
     _pngs_decode(out, ["time_vs_group_size.png", "foraging_times.png"])
 
 
