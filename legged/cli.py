@@ -44,10 +44,18 @@ def _ga_from(options: list[str]) -> GAParams:
 def _stages_with(bot, protocol: str, generations: str | None, episodes: int | None):
     stages = bot.stages(protocol)
     if generations is not None:
-        gens = [int(g) for g in generations.split(",")]
+        try:
+            gens = [int(g) for g in generations.split(",")]
+        except ValueError as exc:
+            raise SystemExit(f"--generations: expected N or a comma list of integers, got "
+                             f"{generations!r}") from exc
+        if len(gens) == 1:
+            gens = gens * len(stages)
         if len(gens) != len(stages):
-            raise SystemExit(f"--generations needs {len(stages)} values for protocol "
+            raise SystemExit(f"--generations needs 1 or {len(stages)} values for protocol "
                              f"{protocol!r} ({', '.join(s.name for s in stages)})")
+        if min(gens) < 1:
+            raise SystemExit(f"--generations must be >= 1, got {generations!r}")
         stages = tuple(s._replace(generations=g) for s, g in zip(stages, gens, strict=True))
     if episodes is not None:
         stages = tuple(s._replace(episodes=episodes) for s in stages)
@@ -127,7 +135,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=0, help="root seed of the run seeds")
     ev.add_argument("--out", required=True, help="output folder")
     ev.add_argument("--resume", action="store_true", help="continue from checkpoints")
-    ev.add_argument("--generations", help="comma list, one per stage (override)")
+    ev.add_argument("--generations", help="N for every stage, or a comma list with one "
+                    "value per stage (override)")
     ev.add_argument("--episodes", type=int, help="episodes per evaluation (override)")
     ev.add_argument("--ga", action="append", default=[], metavar="KEY=VALUE",
                     help="GA setting, e.g. --ga pop_size=50 (repeatable)")

@@ -1,8 +1,12 @@
 """Run a staged evolution: every stage of a protocol, checkpointed every generation.
 
 One evolution (``evolve``) walks the robot's stages in order. Stage k evolves
-only the genes of its mask (``legged.stages.stage_masks``), starting from the
-champion of stage k-1 (stage 0 from zeros). Per generation:
+only the genes of its mask (``legged.stages.stage_masks``). Stage 0 starts
+from random genes (``legged.ga.init``); stage k > 0 inherits: its base genome
+is the champion of stage k-1 mapped by the stage's ``inherit`` hook (default:
+unchanged, new genes 0; ``legged.stages.inherit_base``), genome 0 of its first
+population is that base exactly and the others carry its new genes moved by
+N(0, seed_sigma^2) (``GAParams.seed_sigma``). Per generation:
 
     genomes = ask(state)
     fitness = mean over the stage's episodes of robot.evaluate(genome, active, task, seed_e)
@@ -39,14 +43,22 @@ import numpy as np
 from legged import ga as ga_mod
 from legged import robots
 from legged.ga import GAParams, GAState
-from legged.stages import Stage, active_modules, check_stages, stage_masks
+from legged.stages import (
+    Stage,
+    active_modules,
+    check_stages,
+    inherit_base,
+    inherit_name,
+    own_masks,
+    stage_masks,
+)
 from swarm import parallel
 from swarm.kernels import rng
 
 CHECKPOINT = "checkpoint.npz"
 LOG = "log.csv"
 CHAMPION = "champion.json"
-FORMAT = "legged-checkpoint-1"
+FORMAT = "legged-checkpoint-2"       # 2: stages record freeze and inherit
 LOG_HEADER = "stage,generation,evaluations,best,mean,sd\n"
 DEFAULT_GA = GAParams()
 
@@ -239,13 +251,16 @@ def evolve(robot: str, protocol: str, seed: int, out_dir: str | Path,
     stages = tuple(bot.stages(protocol) if stages is None else stages)
     check_stages(net, stages)
     masks = stage_masks(net, stages)
+    own = own_masks(net, stages)
     stage_seeds = rng.derive_seeds(seed, len(stages))
     out = Path(out_dir)
     ckpt = out / CHECKPOINT
     meta_run = {"format": FORMAT, "robot": robot, "protocol": protocol, "seed": int(seed),
                 "ga": _ga_params_json(ga), "stages": [s.name for s in stages],
                 "generations": [int(s.generations) for s in stages],
-                "episodes": [int(s.episodes) for s in stages], "n_params": net.n_params}
+                "episodes": [int(s.episodes) for s in stages],
+                "freeze": [bool(s.freeze) for s in stages],
+                "inherit": [inherit_name(s) for s in stages], "n_params": net.n_params}
 
     champions: list = []
     log: list = []
@@ -285,8 +300,13 @@ def evolve(robot: str, protocol: str, seed: int, out_dir: str | Path,
             st = stages[k]
             active = active_modules(net, stages, k)
             if state is None:
-                base = champions[-1][0] if champions else np.zeros(net.n_params)
-                state = ga_mod.init(ga, int(stage_seeds[k]), base, masks[k])
+                if champions:
+                    base = inherit_base(net, st, champions[-1][0], own[k])
+                    state = ga_mod.init(ga, int(stage_seeds[k]), base, masks[k],
+                                        seed_mask=own[k])
+                else:
+                    state = ga_mod.init(ga, int(stage_seeds[k]), np.zeros(net.n_params),
+                                        masks[k])
             while state.generation < int(st.generations):
                 if max_generations is not None and ran >= max_generations:
                     return _result(champions, log, False, out, state)

@@ -4,17 +4,22 @@ Fitness is always **higher is better** (said once, here). ``tell`` keeps the
 raw fitness in the state; there is no shaping step.
 
     state = ga.init(params, seed, base, mask)     # base: frozen genes, mask: evolved genes
+    state = ga.init(params, seed, base, mask, seed_mask=new)   # seeded around ``base``
     genomes, state = ga.ask(state)                # (pop_size, n_genes)
     state = ga.tell(state, fitness)               # fitness (pop_size,), higher is better
 
-Operators (SPEC §4 [default]): genes in [gene_lo, gene_hi], initial evolved
-genes U(init_lo, init_hi); the ``elitism`` best are copied unchanged; every
-other child takes two parents by tournaments of size ``tournament_k`` (with
-replacement, ties to the lower index), is a uniform crossover of them with
-probability ``p_crossover`` (else a copy of the first parent), then every
-evolved gene mutates with probability ``p_mutation`` by N(0, sigma^2), clipped
-to the gene range. Genes outside ``mask`` are ``base`` in every genome, bit
-for bit — that is the freezing of earlier stages.
+Operators (docs/legged.md §2 [default]): genes in [gene_lo, gene_hi], initial
+evolved genes U(init_lo, init_hi) — or, for a stage that inherits a champion
+(``seed_mask`` given), genome 0 is ``base`` unchanged and every other genome is
+``base`` with the ``seed_mask`` genes moved by N(0, seed_sigma^2), clipped to
+the gene range, and its other genes equal to ``base``; the ``elitism`` best
+are copied unchanged; every other child takes two parents by tournaments of
+size ``tournament_k`` (with replacement, ties to the lower index), is a
+uniform crossover of them with probability ``p_crossover`` (else a copy of
+the first parent), then every evolved gene mutates with probability
+``p_mutation`` by N(0, sigma^2), clipped to the gene range. Genes outside
+``mask`` are ``base`` in every genome, bit for bit — that is the freezing of
+earlier stages.
 
 Randomness: ``swarm.kernels.rng`` stream ``STREAM_GA``; a draw is a function of
 (seed, child index, generation, draw id), so the state is (arrays, seed,
@@ -32,7 +37,7 @@ from swarm.kernels import rng
 
 
 class GAParams(NamedTuple):
-    """GA settings (SPEC §4 [default] unless noted)."""
+    """GA settings ([default] unless noted; docs/legged.md §2)."""
 
     pop_size: int = 100          # genomes per generation [default]
     gene_lo: float = -4.0        # lower gene bound [default]
@@ -44,6 +49,7 @@ class GAParams(NamedTuple):
     p_crossover: float = 0.7     # probability a child is a crossover [default]
     p_mutation: float = 0.05     # per evolved gene [default]
     sigma: float = 0.2           # mutation s.d., gene units [default]
+    seed_sigma: float = 0.1      # s.d. of the new genes around an inherited champion [default]
 
 
 def check_params(p: GAParams) -> GAParams:
@@ -63,8 +69,9 @@ def check_params(p: GAParams) -> GAParams:
         v = getattr(p, name)
         if not 0.0 <= v <= 1.0:
             raise ValueError(f"{name} must be in [0, 1], got {v}")
-    if not p.sigma >= 0.0:
-        raise ValueError(f"sigma must be >= 0, got {p.sigma}")
+    for name in ("sigma", "seed_sigma"):
+        if not getattr(p, name) >= 0.0:
+            raise ValueError(f"{name} must be >= 0, got {getattr(p, name)}")
     return p
 
 
@@ -82,8 +89,15 @@ class GAState(NamedTuple):
     params: GAParams
 
 
-def init(params: GAParams, seed: int, base: np.ndarray, mask: np.ndarray) -> GAState:
-    """Initial state: evolved genes U(init_lo, init_hi), the others = ``base``."""
+def init(params: GAParams, seed: int, base: np.ndarray, mask: np.ndarray,
+         seed_mask: np.ndarray | None = None) -> GAState:
+    """Initial state: evolved genes U(init_lo, init_hi), the others = ``base``.
+
+    With ``seed_mask`` (bool, a subset of ``mask``: the genes new in this
+    stage) the population is seeded around ``base`` instead: genome 0 is
+    ``base`` bit for bit, genome i > 0 is ``base`` + N(0, seed_sigma^2) on the
+    ``seed_mask`` genes (clipped to the gene range), ``base`` elsewhere.
+    """
     check_params(params)
     base = np.ascontiguousarray(base, dtype=np.float64)
     mask = np.ascontiguousarray(mask, dtype=np.bool_)
@@ -95,7 +109,17 @@ def init(params: GAParams, seed: int, base: np.ndarray, mask: np.ndarray) -> GAS
     if seed < 0:
         raise ValueError(f"seed must be >= 0, got {seed}")
     pop = np.empty((int(params.pop_size), base.size))
-    _init_population(base, mask, int(seed), params.init_lo, params.init_hi, pop)
+    if seed_mask is None:
+        _init_population(base, mask, int(seed), params.init_lo, params.init_hi, pop)
+    else:
+        seed_mask = np.ascontiguousarray(seed_mask, dtype=np.bool_)
+        if seed_mask.shape != base.shape or np.any(seed_mask & ~mask):
+            raise ValueError("seed_mask must be a bool vector like base and a subset of mask")
+        if np.any((base < params.gene_lo) | (base > params.gene_hi)):
+            raise ValueError(f"base has genes outside [gene_lo, gene_hi] = "
+                             f"[{params.gene_lo}, {params.gene_hi}]")
+        _seed_population(base, seed_mask, int(seed), params.seed_sigma, params.gene_lo,
+                         params.gene_hi, pop)
     return GAState(pop, 0, int(seed), base, mask, base.copy(), -np.inf,
                    np.full(int(params.pop_size), np.nan), params)
 
@@ -139,6 +163,21 @@ def _init_population(base, mask, seed, lo, hi, pop):
                 pop[i, j] = rng.uniform_range(seed, rng.STREAM_GA, i, -1, j, lo, hi)
             else:
                 pop[i, j] = base[j]
+
+
+@njit(cache=True)
+def _seed_population(base, seed_mask, seed, sigma, lo, hi, pop):
+    pop[0, :] = base
+    for i in range(1, pop.shape[0]):
+        for j in range(base.size):
+            g = base[j]
+            if seed_mask[j]:
+                g += sigma * rng.normal(seed, rng.STREAM_GA, i, -1, j)
+                if g < lo:
+                    g = lo
+                elif g > hi:
+                    g = hi
+            pop[i, j] = g
 
 
 @njit(cache=True)

@@ -1,6 +1,6 @@
 """Intelligent Hardware Units: one small neural module per sensor and per actuator.
 
-Data layout (SPEC §4, Téllez & Angulo 2008). A network is a list of modules and
+Data layout (Téllez & Angulo 2008; docs/legged.md §1). A network is a list of modules and
 a list of directed connections ``src -> dst`` (``dst`` reads ``y_src(t-1)``).
 Its parameters are ONE flat float64 vector:
 
@@ -17,7 +17,7 @@ reading incoming connections from a CSR table grouped by destination
 an integer code; adding a type means one more branch in ``_module_output`` and
 one entry in ``MODULE_TYPES`` — the GA only ever sees the flat vector.
 
-Default module [default, SPEC §4]:
+Default module [default, Téllez & Angulo 2008]:
     y_i(t) = tanh(w_own x_own(t) + sum_j w_ij y_j(t-1) + w_ii y_i(t-1) + b_i)
 An inactive module (not yet introduced by a stage) outputs 0.
 """
@@ -196,7 +196,7 @@ def build_network(modules: Sequence[Module], connections: Sequence[Connection]) 
 @njit(cache=True)
 def _module_output(kind, w_own, w_self, bias, x_own, y_self, s_in):
     """Output of one module given its parameters and summed input ``s_in``."""
-    # kind 0: the SPEC §4 default module; further types add branches here
+    # kind 0: the default tanh module; further types add branches here
     return math.tanh(w_own * x_own + s_in + w_self * y_self + bias)
 
 

@@ -2,7 +2,8 @@
 
 It implements the robot interface (docs/legged.md §1) with no physics, so the
 GA, the stage masks, checkpoints and the CLI can be checked quickly and
-against a known optimum. Protocols: ``staged`` (two stages) and ``single``.
+against a known optimum. Protocols: ``staged`` (two stages), ``single`` and
+``unfrozen`` (the two stages, the first one's genes free in the second).
 """
 
 from __future__ import annotations
@@ -14,11 +15,11 @@ import numpy as np
 
 from legged import ihu
 from legged.ihu import Connection, Module, Network
-from legged.stages import Stage
+from legged.stages import Stage, unfrozen
 from swarm.kernels import rng
 
 NAME = "toy"
-PROTOCOLS = ("staged", "single")
+PROTOCOLS = ("staged", "single", "unfrozen")
 
 _MODULES = (Module("s0", "sensor"), Module("s1", "sensor"), Module("a0", "actuator"))
 _CONNECTIONS = (Connection("s0", "a0"), Connection("a0", "s0"), Connection("s1", "a0"))
@@ -44,9 +45,10 @@ def target() -> tuple[float, ...]:
 
 def stages(protocol: str, generations: int = 20) -> tuple[Stage, ...]:
     task = ToyTask(target())
-    if protocol == "staged":
-        return (Stage("first", ("s0", "a0"), (("s0", "a0"), ("a0", "s0")), task, generations),
-                Stage("second", ("s1",), (("s1", "a0"),), task, generations))
+    if protocol in ("staged", "unfrozen"):
+        st = (Stage("first", ("s0", "a0"), (("s0", "a0"), ("a0", "s0")), task, generations),
+              Stage("second", ("s1",), (("s1", "a0"),), task, generations))
+        return st if protocol == "staged" else unfrozen(st)
     if protocol == "single":
         return (Stage("all", ("s0", "s1", "a0"), tuple(tuple(c) for c in _CONNECTIONS), task,
                       2 * generations),)

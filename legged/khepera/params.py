@@ -1,4 +1,4 @@
-"""Khepera, arena and episode parameters (SPEC §4), one documented field each."""
+"""Khepera, arena and episode parameters (docs/legged.md §3), one documented field each."""
 
 from __future__ import annotations
 

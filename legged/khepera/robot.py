@@ -2,7 +2,7 @@
 
 Network: 11 IHUs (6 IR, barrier, 2 wheels, arm, gripper; order in
 ``params.MODULES``) and every directed connection between two distinct modules
-(110), 33 + 110 = 143 genes. Stages (SPEC §4 [default]):
+(110), 33 + 110 = 143 genes. Stages ([default], after Téllez & Angulo 2008):
 
     staged  1 explore   IR + wheels, connections among them        fitness "explore"
             2 grasp     + barrier + gripper, connections touching them   "grasp"

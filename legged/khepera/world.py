@@ -26,7 +26,7 @@ ahead of the centre).
 Gripper [default]: closing (open -> closed) with the arm down while the
 barrier sees a floor object grasps it; opening while holding releases it: with
 the arm up and the gripper point within ``r_object + release_margin`` of a wall
-the object is put outside (SPEC §4), otherwise it is put on the floor at the
+the object is put outside [seed], otherwise it is put on the floor at the
 gripper point (clamped inside the arena). A floor object overlapping the body
 (only after such a clamped drop) is not an obstacle until the robot leaves it.
 """

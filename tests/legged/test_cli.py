@@ -41,6 +41,17 @@ def test_khepera_evolve_and_replay_draw_png_and_gif(tmp_path, capsys):
     assert float(text.split()[1]) == pytest.approx(want, abs=1e-6)
 
 
+@pytest.mark.parametrize("value,want", [("4", [4, 4]), ("2,5", [2, 5])])
+def test_generations_is_one_value_for_every_stage_or_one_per_stage(tmp_path, value, want):
+    out = tmp_path / "g"
+    assert main(["evolve", "toy", "--protocol", "staged", "--out", str(out),
+                 "--generations", value, "--ga", "pop_size=4", "--quiet"]) == 0
+    assert json.loads((out / "runs.json").read_text())["generations"] == want
+    log = (out / "run_000" / "log.csv").read_text().splitlines()[1:]
+    stages = [int(r.split(",")[0]) for r in log]
+    assert [stages.count(0), stages.count(1)] == want
+
+
 def test_second_evolve_into_the_same_folder_needs_resume(tmp_path):
     args = ["evolve", "toy", "--out", str(tmp_path), "--generations", "1,1", "--quiet"]
     main(args)
@@ -54,7 +65,9 @@ def test_second_evolve_into_the_same_folder_needs_resume(tmp_path):
 @pytest.mark.parametrize("args,msg", [
     (["evolve", "khepra", "--out", "x"], "did you mean 'khepera'"),
     (["evolve", "toy", "--protocol", "triple", "--out", "x"], "protocol"),
-    (["evolve", "toy", "--generations", "1", "--out", "x"], "needs 2 values"),
+    (["evolve", "toy", "--generations", "1,2,3", "--out", "x"], "needs 1 or 2 values"),
+    (["evolve", "toy", "--generations", "0", "--out", "x"], ">= 1"),
+    (["evolve", "toy", "--generations", "a", "--out", "x"], "comma list"),
     (["evolve", "toy", "--ga", "pop_size=1", "--out", "x"], "pop_size"),
     (["evolve", "toy", "--ga", "popsize=5", "--out", "x"], "key=value"),
 ])

@@ -6,7 +6,16 @@ import pytest
 from legged import toy
 from legged.evolve import evolve
 from legged.ihu import Connection, Module, build_network
-from legged.stages import Stage, StageError, active_modules, check_stages, stage_masks
+from legged.stages import (
+    Stage,
+    StageError,
+    active_modules,
+    check_stages,
+    inherit_base,
+    own_masks,
+    stage_masks,
+    unfrozen,
+)
 
 
 def _net():
@@ -52,3 +61,49 @@ def test_parameters_of_frozen_modules_are_bit_identical_after_a_later_stage(tmp_
     m2 = stage_masks(net, st)[1]
     assert np.array_equal(first[~m2].view(np.uint64), second[~m2].view(np.uint64))
     assert not np.array_equal(first[m2], second[m2])
+
+
+def _two_stages(**kw):
+    return [Stage("1", ("a", "b"), (("a", "b"),), None),
+            Stage("2", ("c",), (("c", "b"),), None, **kw)]
+
+
+def test_an_unfrozen_stage_also_evolves_every_earlier_gene():
+    net = _net()
+    own = own_masks(net, _two_stages())
+    frozen = stage_masks(net, _two_stages())
+    free = stage_masks(net, unfrozen(_two_stages()))
+    assert [list(np.flatnonzero(m)) for m in own] == [[0, 1, 2, 3, 4, 5, 9], [6, 7, 8, 10]]
+    assert np.array_equal(frozen[1], own[1])
+    assert list(np.flatnonzero(free[1])) == list(range(11))
+    assert np.array_equal(free[0], own[0])
+    assert [s.freeze for s in unfrozen(_two_stages())] == [True, False]
+
+
+def test_default_inheritance_copies_the_champion_with_the_new_genes_at_zero():
+    net = _net()
+    st = _two_stages()
+    champ = np.arange(1.0, 12.0)
+    base = inherit_base(net, st[1], champ, own_masks(net, st)[1])
+    assert list(base) == [1, 2, 3, 4, 5, 6, 0, 0, 0, 10, 0]
+
+
+def _copy_a_to_c(network, champion, own_mask):
+    base = np.where(own_mask, 0.0, champion)
+    base[network.slices["c"]] = champion[network.slices["a"]]
+    return base
+
+
+def _breaks_inherited(network, champion, own_mask):
+    return np.where(own_mask, 0.0, champion + 1.0)
+
+
+def test_an_inherit_hook_maps_the_champion_and_may_only_set_the_stage_own_genes():
+    net = _net()
+    st = _two_stages(inherit=_copy_a_to_c)
+    champ = np.arange(1.0, 12.0)
+    base = inherit_base(net, st[1], champ, own_masks(net, st)[1])
+    assert list(base) == [1, 2, 3, 4, 5, 6, 1, 2, 3, 10, 0]
+    bad = _two_stages(inherit=_breaks_inherited)
+    with pytest.raises(StageError, match="changed inherited genes"):
+        inherit_base(net, bad[1], champ, own_masks(net, bad)[1])
