@@ -16,12 +16,14 @@ Signals. A sensor IHU's own input is its joint angle mapped to [-1, 1]
 piecewise linearly (low limit -> -1, stance angle -> 0, high limit -> +1),
 plus Gaussian noise of sd ``spec.sensor_noise`` drawn from
 ``rng.normal(seed, STREAM_SENSOR_NOISE, joint, step, 0)``. A motor IHU's
-output y in (-1, 1) is mapped back the same way to the servo target, so an
-inactive (or silent) motor IHU holds its joint in the stance pose. A motor
-IHU's own input is its last command as executed, i.e. the normalised target
-the servo received at the previous step (targets never leave the limits, so
-this equals its previous output and adds to ``w_ii``; kept for the SPEC's
-module definition).
+output y in (-1, 1), plus Gaussian noise of sd ``spec.actuator_noise`` (from
+``rng.normal(seed, STREAM_ACTUATOR_NOISE, joint, step, 0)``), clipped to
+[-1, 1], is mapped back the same way to the servo target, so an inactive (or
+silent) motor IHU holds its joint in the stance pose when there is no actuator
+noise. A motor IHU's own input is its last command as executed, i.e. the
+normalised target the servo received at the previous step, noise excluded
+(targets never leave the limits, so this equals its previous output and adds
+to ``w_ii``; kept for the IHU module definition of docs/legged.md).
 """
 
 from __future__ import annotations
@@ -29,7 +31,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from legged.ihu import Connection, Module, Network, NetworkArrays, build_network, ihu_forward
+from legged.conditions import STREAM_ACTUATOR_NOISE
+from legged.ihu import (
+    Connection,
+    Module,
+    Network,
+    NetworkArrays,
+    build_network,
+    connection_name,
+    ihu_forward,
+)
 from legged.quadruped.spec import (
     JOINT_TYPE_NAMES,
     LEG_NAMES,
@@ -41,7 +52,7 @@ from legged.quadruped.spec import (
 )
 from swarm.kernels import rng
 
-N_MODULES = 2 * N_JOINTS     # 24 IHUs (SPEC §4 [seed])
+N_MODULES = 2 * N_JOINTS     # 24 IHUs [seed]
 
 
 def sensor_name(j: int) -> str:
@@ -107,6 +118,23 @@ def build_quadruped_network() -> Network:
     return build_network(modules, [Connection(s, d) for s, d in links])
 
 
+def copy_joint_module(network: Network, genome: np.ndarray, src: int,
+                      dst: list[int] | range) -> np.ndarray:
+    """A copy of ``genome`` in which every joint of ``dst`` has joint ``src``'s module.
+
+    The module of a joint is its sensor IHU, its motor IHU (3 genes each) and
+    the two pair links between them; nothing else changes.
+    """
+    out = np.array(genome, dtype=np.float64)
+    sl = network.slices
+    for j in dst:
+        for name_of in (sensor_name, motor_name):
+            out[sl[name_of(j)]] = genome[sl[name_of(src)]]
+        for (a, b), (c, d) in zip(pair_links([j]), pair_links([src]), strict=True):
+            out[sl[connection_name(a, b)]] = genome[sl[connection_name(c, d)]]
+    return out
+
+
 class JointMap:
     """Per-joint arrays for the angle <-> [-1, 1] mapping (rad)."""
 
@@ -134,11 +162,14 @@ def denormalise(u, low, stance, high):
 
 @njit(cache=True)
 def control_tick(arrs, params, active, angles, low, stance, high, noise_sd, seed, step,
-                 stream, x, y_prev, y_out, targets):
+                 stream, x, y_prev, y_out, targets, actuator_sd=0.0, actuator_stream=0):
     """One controller step: sense, IHU forward pass, targets (rad) for the 12 servos.
 
     angles, low, stance, high, targets (12,); x, y_prev, y_out (24,) work/state
     arrays; y_out receives y(t). Module 2j is joint j's sensor, 2j+1 its motor.
+    Noise: N(0, noise_sd^2) on each normalised reading, N(0, actuator_sd^2) on
+    each normalised command before it is clipped to [-1, 1] and mapped to the
+    servo target (the motor IHU's own input stays its noiseless output).
     """
     for j in range(angles.shape[0]):
         s = normalise(angles[j], low[j], stance[j], high[j])
@@ -149,6 +180,8 @@ def control_tick(arrs, params, active, angles, low, stance, high, noise_sd, seed
     ihu_forward(arrs, params, x, y_prev, active, y_out)
     for j in range(angles.shape[0]):
         u = y_out[2 * j + 1]
+        if actuator_sd > 0.0:
+            u += actuator_sd * rng.normal(seed, actuator_stream, j, step, 0)
         if u > 1.0:
             u = 1.0
         elif u < -1.0:
@@ -175,6 +208,7 @@ class NetworkDriver:
         self.active = active
         self.map = JointMap(spec)
         self.noise = float(spec.sensor_noise)
+        self.actuator_noise = float(spec.actuator_noise)
         self.seed = int(seed)
         self.x = np.zeros(N_MODULES)
         self.y_prev = np.zeros(N_MODULES)
@@ -185,6 +219,7 @@ class NetworkDriver:
         m = self.map
         control_tick(self.arrs, self.genome, self.active, np.ascontiguousarray(angles),
                      m.low, m.stance, m.high, self.noise, self.seed, step,
-                     rng.STREAM_SENSOR_NOISE, self.x, self.y_prev, self.y, self.targets)
+                     rng.STREAM_SENSOR_NOISE, self.x, self.y_prev, self.y, self.targets,
+                     self.actuator_noise, STREAM_ACTUATOR_NOISE)
         self.y_prev, self.y = self.y, self.y_prev
         return self.targets

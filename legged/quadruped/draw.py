@@ -14,6 +14,7 @@ import numpy as np
 
 from legged.quadruped.body import hip_anchor, segment_lengths
 from legged.quadruped.episode import Episode
+from legged.quadruped.gait import footfalls
 from legged.quadruped.spec import (
     JOINT_TYPE_NAMES,
     LEG_NAMES,
@@ -22,13 +23,7 @@ from legged.quadruped.spec import (
     QuadrupedSpec,
 )
 
-CONTACT_HEIGHT = 0.003   # m, a foot lower than this counts as on the ground (footfalls)
 LEG_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e")
-
-
-def footfalls(ep: Episode) -> np.ndarray:
-    """Bool (n, 4): foot on the ground at each control step."""
-    return ep.foot_heights < CONTACT_HEIGHT
 
 
 def leg_points(spec: QuadrupedSpec, torso: np.ndarray, angles: np.ndarray,

@@ -6,7 +6,7 @@ Loop (one control step, ``spec.control_dt`` = 32 ms)::
     decide  targets = driver.act(step, angles)               a Driver (network, pose, ...)
     servo   every servo_dt (4 ms):                           body.drive_servos
                 rate_j = clip(gain (target_j - angle_j), +-max_speed)
-                then space.step(physics_dt) servo_dt / physics_dt times (2 ms steps)
+                then servo_dt / physics_dt physics steps of physics_dt (2 ms)
     check   fall = |torso pitch| > fall_tilt or
                    torso height < fall_height_fraction * standing height (ground mode)
     record  angles, targets, torso pose, foot heights
@@ -20,6 +20,7 @@ comes only from ``swarm.kernels.rng``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -86,12 +87,14 @@ def n_control_steps(spec: QuadrupedSpec, duration: float) -> int:
 
 
 def simulate(spec: QuadrupedSpec, driver: Driver, duration: float, mode: Mode = "ground",
-             stop_on_fall: bool = True, torso_spin: float = 0.0) -> Episode:
+             stop_on_fall: bool = True, torso_spin: float = 0.0,
+             offsets: Sequence[float] | None = None) -> Episode:
     """One episode of ``duration`` s in a freshly built world (never reused).
 
     torso_spin: initial pitch rate of the torso in rad/s (a push, for tests).
+    offsets: start angle of each joint relative to the stance pose (rad).
     """
-    robot = body.build(spec, mode)
+    robot = body.build(spec, mode, offsets)
     if torso_spin and mode == "ground":
         robot.torso.angular_velocity = float(torso_spin)
     n = n_control_steps(spec, duration)
@@ -108,7 +111,7 @@ def simulate(spec: QuadrupedSpec, driver: Driver, duration: float, mode: Mode = 
     ang = [0.0] * N_JOINTS
     tgt = [0.0] * N_JOINTS
     start_x = float(robot.torso.position.x)
-    space, torso = robot.space, robot.torso
+    torso = robot.torso
     fell, fall_step, last = False, -1, n
     body.read_angles(robot, ang)
     sensed = np.array(ang)
@@ -120,8 +123,7 @@ def simulate(spec: QuadrupedSpec, driver: Driver, duration: float, mode: Mode = 
         for _ in range(n_sub):
             body.read_angles(robot, ang)
             body.drive_servos(robot, tgt, ang, gain, vmax)
-            for _ in range(n_servo):
-                space.step(dt_phys)
+            body.step_physics(robot, dt_phys, n_servo)
         body.read_angles(robot, ang)
         sensed = np.array(ang)
         angles_rec[step] = sensed

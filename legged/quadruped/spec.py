@@ -1,4 +1,4 @@
-"""What the planar quadruped is: dimensions, masses, joints, servos, world (SPEC §4).
+"""What the planar quadruped is: dimensions, masses, joints, servos, world (docs/quadruped.md).
 
 A ``QuadrupedSpec`` is plain, validated data; ``legged.quadruped.body`` builds a
 fresh pymunk ``Space`` from it for every episode. Every number is a [default]
@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 N_LEGS = 4
 N_JOINT_TYPES = 3
-N_JOINTS = N_LEGS * N_JOINT_TYPES          # 12 (SPEC §4 [seed])
+N_JOINTS = N_LEGS * N_JOINT_TYPES          # 12 [seed]
 LEG_NAMES = ("LF", "RF", "LH", "RH")
 JOINT_TYPE_NAMES = ("J1", "J2", "J3")       # hip, knee, ankle
 FRONT_LEGS = (0, 1)
@@ -83,7 +83,7 @@ class QuadrupedSpec(_Frozen):
     foot_friction: float = Field(1.0, ge=0.0, le=5.0)       # pymunk multiplies the two
     physics_dt: float = Field(0.002, gt=0.0, le=0.032)      # s, fixed physics step
     servo_dt: float = Field(0.004, gt=0.0, le=0.032)        # s, servo P-loop update period
-    control_dt: float = Field(0.032, gt=0.0, le=1.0)        # s, control step [SPEC §4 default]
+    control_dt: float = Field(0.032, gt=0.0, le=1.0)        # s, control step [default]
     solver_iterations: int = Field(10, ge=1, le=100)        # pymunk Space.iterations
     air_height: float = Field(0.40, gt=0.0, le=10.0)        # m, torso centre when held
     air_upside_down: bool = True                            # "lying on its back" [seed]
@@ -92,8 +92,9 @@ class QuadrupedSpec(_Frozen):
     fall_tilt: float = Field(0.70, gt=0.0, le=3.2)          # rad, |torso pitch| above = fall
     fall_height_fraction: float = Field(0.55, gt=0.0, lt=1.0)  # of standing torso height
 
-    # ---- sensors
+    # ---- sensors and actuators: Gaussian noise on the normalised signals
     sensor_noise: float = Field(0.0, ge=0.0, le=1.0)        # sd of normalised reading (range 2)
+    actuator_noise: float = Field(0.0, ge=0.0, le=1.0)      # sd of normalised command (range 2)
 
     @model_validator(mode="after")
     def _check_geometry(self) -> QuadrupedSpec:

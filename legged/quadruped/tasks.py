@@ -1,4 +1,4 @@
-"""The quadruped's evaluation tasks and fitness functions (SPEC §4 stages 1-4).
+"""The quadruped's evaluation tasks and fitness functions (stages 1-4).
 
 A ``QuadrupedTask`` is plain picklable data naming what an episode is scored
 on. All scores are in [0, 1] except the walk fitness (metres); higher is
@@ -33,7 +33,9 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
+from legged.conditions import Variation, check_variation
 from legged.quadruped import phase
+from legged.quadruped.conditions import NOMINAL
 from legged.quadruped.episode import Episode
 from legged.quadruped.spec import N_JOINT_TYPES, N_LEGS, QuadrupedSpec, joint_limits
 
@@ -54,6 +56,7 @@ class QuadrupedTask(NamedTuple):
     f_min: float = 0.5                     # Hz, slowest gait-like oscillation [default]
     f_max: float = 3.0                     # Hz, fastest [default]
     world: tuple[tuple[str, float], ...] = ()   # QuadrupedSpec field overrides
+    variation: Variation = NOMINAL         # per-episode conditions (legged.conditions)
 
     @property
     def mode(self) -> str:
@@ -80,6 +83,7 @@ def check_task(task: QuadrupedTask) -> None:
         raise ValueError(f"task.joints must be non-empty indices in [0, 11], got {task.joints}")
     if len(task.gait) != N_LEGS:
         raise ValueError(f"task.gait must have 4 lags, got {task.gait}")
+    check_variation(task.variation)
 
 
 def task_spec(task: QuadrupedTask, base: QuadrupedSpec | None = None) -> QuadrupedSpec:
@@ -99,6 +103,39 @@ def _window(ep: Episode, task: QuadrupedTask) -> np.ndarray:
     return ep.angles[k:]
 
 
+# ---- the fitness terms, as pure functions of episode statistics ---------------
+
+def swing_term(swing: float, joint_range: float, amplitude: float) -> float:
+    """A = min(1, swing / (amplitude * joint range)): a big enough swing."""
+    return min(1.0, swing / (amplitude * joint_range))
+
+
+def frequency_term(frequency: float, f_min: float, f_max: float) -> float:
+    """F = 1 if the oscillation's frequency is gait-like (in [f_min, f_max] Hz), else 0."""
+    return 1.0 if f_min <= frequency <= f_max else 0.0
+
+
+def oscillation_term(swing: float, joint_range: float, coherence: float, frequency: float,
+                     task: QuadrupedTask) -> float:
+    """A * C * F of one joint (C: share of its AC power at its dominant frequency)."""
+    return (swing_term(swing, joint_range, task.amplitude) * coherence
+            * frequency_term(frequency, task.f_min, task.f_max))
+
+
+def group_term(oscillation: np.ndarray, agreement: np.ndarray) -> float:
+    """One joint type: mean of its 4 joints' A * C * F x mean lag agreement of RF, LH, RH."""
+    return float(np.mean(oscillation)) * float(np.mean(agreement))
+
+
+def walk_fitness(fell: bool, distance: float, phase_score: float) -> float:
+    """Stage-4 fitness: 0 after a fall, else max(0, forward distance) x phase score."""
+    if fell:
+        return 0.0
+    return max(0.0, distance) * phase_score
+
+
+# ---- from recorded signals to the statistics ----------------------------------
+
 def oscillation_scores(angles: np.ndarray, dt: float, ranges: np.ndarray,
                        task: QuadrupedTask, frequency: float | None = None) -> np.ndarray:
     """A * C * F per column of ``angles`` (n, k); at ``frequency`` if given, else per signal."""
@@ -106,12 +143,11 @@ def oscillation_scores(angles: np.ndarray, dt: float, ranges: np.ndarray,
         return np.zeros(angles.shape[1])
     sig = np.asarray(angles, dtype=np.float64).T
     swing = np.percentile(sig, 95, axis=1) - np.percentile(sig, 5, axis=1)
-    a = np.minimum(1.0, swing / (task.amplitude * ranges))
     out = np.zeros(sig.shape[0])
     for i in range(sig.shape[0]):
         est = phase.estimate_phases(sig[i:i + 1], dt, frequency=frequency)
-        f_ok = task.f_min <= est.frequency <= task.f_max
-        out[i] = a[i] * est.coherence[0] * (1.0 if f_ok else 0.0)
+        out[i] = oscillation_term(float(swing[i]), float(ranges[i]), float(est.coherence[0]),
+                                  est.frequency, task)
     return out
 
 
@@ -131,21 +167,21 @@ def group_phase_scores(angles: np.ndarray, dt: float, spec: QuadrupedSpec,
             continue
         osc = oscillation_scores(sig, dt, _ranges(spec, joints), task, frequency=f0)
         lags = phase.estimate_phases(sig.T, dt, ref=0, frequency=f0).lags
-        agree = phase.lag_agreement(lags[1:], wanted[1:]).mean()
-        out[t] = osc.mean() * agree
+        out[t] = group_term(osc, phase.lag_agreement(lags[1:], wanted[1:]))
     return out
+
+
+def phase_score(ep: Episode, task: QuadrupedTask, spec: QuadrupedSpec) -> float:
+    """P of a ground episode: the group scores at one common frequency, averaged."""
+    return float(group_phase_scores(_window(ep, task), ep.dt, spec, task, common=True).mean())
 
 
 def score(ep: Episode, task: QuadrupedTask, spec: QuadrupedSpec) -> float:
     """Fitness of one recorded episode under ``task`` (higher is better)."""
     if task.kind == "walk":
-        if ep.fell:
-            return 0.0
-        d = max(0.0, ep.distance)
-        if d == 0.0:
-            return 0.0
-        return d * float(group_phase_scores(_window(ep, task), ep.dt, spec, task,
-                                            common=True).mean())
+        if ep.fell or ep.distance <= 0.0:       # the phase term cannot change a 0
+            return walk_fitness(ep.fell, ep.distance, 0.0)
+        return walk_fitness(ep.fell, ep.distance, phase_score(ep, task, spec))
     window = _window(ep, task)
     if task.kind == "oscillate":
         joints = list(task.joints)
@@ -156,7 +192,7 @@ def score(ep: Episode, task: QuadrupedTask, spec: QuadrupedSpec) -> float:
 
 def walk_report(ep: Episode, task: QuadrupedTask, spec: QuadrupedSpec) -> dict:
     """Distance, phase score, fall and fitness of a ground episode, for tables."""
-    p = float(group_phase_scores(_window(ep, task), ep.dt, spec, task, common=True).mean())
+    p = phase_score(ep, task, spec)
     return {"distance": ep.distance, "phase_score": p, "fell": bool(ep.fell),
             "fall_step": int(ep.fall_step), "fitness": score(ep, task, spec),
             "duration": ep.n_steps * ep.dt}
