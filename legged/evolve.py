@@ -357,13 +357,14 @@ def _result(champions: list, log: list, finished: bool, out: Path,
 # ---- many runs ---------------------------------------------------------------
 
 def _run_task(task: tuple) -> dict:
-    """Worker task for ``evolve_runs``: one evolution, serial evaluations."""
+    """Worker task for ``evolve_batch``: one evolution, serial evaluations."""
     robot, protocol, seed, out_dir, ga_json, resume, stages = task
     res = evolve(robot, protocol, seed, out_dir, GAParams(**ga_json), resume=resume,
                  stages=stages)
     return {"seed": seed, "out_dir": str(out_dir), "fitness": res.fitness,
             "champion": [float(g) for g in res.champion],
-            "stage_fitness": [float(f) for _, f in res.stage_champions]}
+            "stage_fitness": [float(f) for _, f in res.stage_champions],
+            "stage_champions": [[float(x) for x in g] for g, _ in res.stage_champions]}
 
 
 def run_dir(out_dir: Path, i: int) -> Path:
@@ -371,28 +372,38 @@ def run_dir(out_dir: Path, i: int) -> Path:
     return Path(out_dir) / f"run_{i:03d}"
 
 
-def evolve_runs(robot: str, protocol: str, seeds: Sequence[int], out_dir: str | Path,
-                ga: GAParams = DEFAULT_GA, executor: str = "process", workers: int = 1,
-                scheduler: str | None = None, resume: bool = False,
-                stages: Sequence[Stage] | None = None, progress: bool = False) -> list[dict]:
-    """Independent evolutions, one per seed, in parallel (one run per worker task).
+class RunSpec(NamedTuple):
+    """One evolution of a batch (``evolve_batch``)."""
 
-    Run i writes to ``out_dir/run_{i:03d}``. Returns per run (in seed order):
-    seed, out_dir, final champion and its fitness, per-stage champion fitness.
+    robot: str
+    protocol: str
+    seed: int
+    out_dir: str
+    stages: tuple | None = None        # None: the robot's stages(protocol)
+
+
+def evolve_batch(specs: Sequence[RunSpec], ga: GAParams = DEFAULT_GA,
+                 executor: str = "process", workers: int = 1, scheduler: str | None = None,
+                 resume: bool = False, progress: bool = False,
+                 desc: str = "runs") -> list[dict]:
+    """Independent evolutions (any robots and protocols), one per worker task.
+
+    Returns per spec (in order): seed, out_dir, final champion and its fitness,
+    per-stage champion fitness. A finished run resumed returns its stored result.
     """
-    tasks = [(robot, protocol, int(s), str(run_dir(Path(out_dir), i)), _ga_params_json(ga),
-              resume, None if stages is None else tuple(stages))
-             for i, s in enumerate(seeds)]
+    tasks = [(r.robot, r.protocol, int(r.seed), str(r.out_dir), _ga_params_json(ga), resume,
+              None if r.stages is None else tuple(r.stages)) for r in specs]
     results: list = [None] * len(tasks)
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=len(tasks), desc=f"{robot}/{protocol} runs", unit="run")
+        bar = tqdm(total=len(tasks), desc=desc, unit="run")
     try:
         for oc in parallel.map_tasks(_run_task, tasks, executor=executor, workers=workers,
                                      scheduler=scheduler):
             if not oc.ok:
-                raise RuntimeError(f"run {oc.index} (seed {seeds[oc.index]}) failed:\n"
+                r = specs[oc.index]
+                raise RuntimeError(f"run {oc.index} ({r.protocol}, seed {r.seed}) failed:\n"
                                    f"{oc.error}")
             results[oc.index] = oc.value
             if bar is not None:
@@ -401,3 +412,18 @@ def evolve_runs(robot: str, protocol: str, seeds: Sequence[int], out_dir: str | 
         if bar is not None:
             bar.close()
     return results
+
+
+def evolve_runs(robot: str, protocol: str, seeds: Sequence[int], out_dir: str | Path,
+                ga: GAParams = DEFAULT_GA, executor: str = "process", workers: int = 1,
+                scheduler: str | None = None, resume: bool = False,
+                stages: Sequence[Stage] | None = None, progress: bool = False) -> list[dict]:
+    """Independent evolutions of one protocol, one per seed, in parallel.
+
+    Run i writes to ``out_dir/run_{i:03d}``. Returns per run (in seed order):
+    seed, out_dir, final champion and its fitness, per-stage champion fitness.
+    """
+    specs = [RunSpec(robot, protocol, int(s), str(run_dir(Path(out_dir), i)),
+                     None if stages is None else tuple(stages)) for i, s in enumerate(seeds)]
+    return evolve_batch(specs, ga, executor, workers, scheduler, resume, progress,
+                        desc=f"{robot}/{protocol} runs")

@@ -32,16 +32,25 @@ class KheperaParams(NamedTuple):
     n_objects: int = 5              # cylindrical objects [seed]
     r_object: float = 0.0115        # m, object radius [default]
     ir_range: float = 0.05          # m, IR reading reaches 0 at this distance [seed ~5 cm]
-    ir_noise: float = 0.05          # s.d. of additive Gaussian IR noise, reading units [default]
     grip_tol: float = 1.0           # object centre within grip_tol * r_object of the
     #                                 gripper point breaks the barrier [default]
     release_margin: float = 0.01    # m: arm up, gripper point within r_object + this of a
     #                                 wall -> a released object is put outside [default]
     touch_eps: float = 1e-4         # m: body this close to a wall counts as touching [default]
+    arm_time: float = 0.5           # s: the arm takes this long to go up or down [default]
+    grip_time: float = 0.5          # s: the gripper takes this long to close or open [default]
+    cover_cell: float = 0.06        # m: side of the coverage grid cells (10 x 6 in the
+    #                                 default arena) [default]
     place_margin: float = 0.05      # m: objects start at least this far from walls [default]
     place_gap: float = 0.03         # m: free gap between start objects / robot [default]
     steps: int = 300                # control steps per episode (30 s) [default, measured
     #                                 to make the 30-run study fit on 2 cores]
+
+
+def coverage_grid(p: KheperaParams) -> tuple[int, int]:
+    """Cells (n_x, n_y) of the coverage grid over the arena."""
+    return (max(1, int(np.ceil(p.arena_w / p.cover_cell - 1e-9))),
+            max(1, int(np.ceil(p.arena_h / p.cover_cell - 1e-9))))
 
 
 def gripper_offset(p: KheperaParams) -> float:
@@ -57,11 +66,11 @@ def ir_angles() -> np.ndarray:
 def check_params(p: KheperaParams) -> KheperaParams:
     """Return ``p`` or raise ``ValueError`` naming the bad field and its valid range."""
     positive = ("radius", "wheel_base", "v_max", "dt", "arena_w", "arena_h", "r_object",
-                "ir_range", "grip_tol", "touch_eps")
+                "ir_range", "grip_tol", "touch_eps", "arm_time", "grip_time", "cover_cell")
     for name in positive:
         if not getattr(p, name) > 0:
             raise ValueError(f"KheperaParams.{name} must be > 0, got {getattr(p, name)}")
-    for name in ("ir_noise", "release_margin", "place_margin", "place_gap"):
+    for name in ("release_margin", "place_margin", "place_gap"):
         if not getattr(p, name) >= 0:
             raise ValueError(f"KheperaParams.{name} must be >= 0, got {getattr(p, name)}")
     if not 0 <= int(p.n_objects) <= 20:

@@ -4,21 +4,34 @@ Network: 11 IHUs (6 IR, barrier, 2 wheels, arm, gripper; order in
 ``params.MODULES``) and every directed connection between two distinct modules
 (110), 33 + 110 = 143 genes. Stages ([default], after Téllez & Angulo 2008):
 
-    staged  1 explore   IR + wheels, connections among them        fitness "explore"
-            2 grasp     + barrier + gripper, connections touching them   "grasp"
-            3 outside   + arm, connections touching it                   "outside"
-    single  all         all 11 modules and 110 connections at once       "outside"
+    staged    1 explore   IR + wheels, connections among them        fitness "explore"
+              2 grasp     + barrier + gripper, connections touching them   "grasp"
+              3 outside   + arm, connections touching it                   "outside"
+    unfrozen  the same three stages, earlier genes evolving again (no freezing)
+    single    all         all 11 modules and 110 connections at once       "outside"
 
-Fitness of one episode (higher is better), from the episode's counts:
-E = explore term in [0, 1] (mean over steps of forward speed / v_max times
-(1 - sqrt(|v_l - v_r| / 2 v_max)), zero on steps touching a wall), B = distinct
-objects that broke the barrier, G = distinct objects grasped, L = distinct
-objects lifted (held with the arm up), H = fraction of steps holding an object,
-O = objects put outside:
+Fitness of one episode (higher is better) is a weighted sum of the episode's
+terms (``FITNESS_WEIGHTS``; terms in ``fitness_terms``):
+M = signed forward motion (mean over steps of the executed forward speed /
+v_max; backward counts against in full, forward is discounted by turning,
+(1 - sqrt(|v_l - v_r| / 2 v_max)), and is 0 on steps touching a wall),
+C = coverage (cells of the ``cover_cell`` grid visited, the start cell not
+counted, over the cells that could be visited), X = explore = (M + C) / 2
+(a robot that jitters, spins or stands scores about 0), B = distinct objects
+brought into the gripper (barrier broken), G = distinct objects grasped,
+R = re-grasps (grasp events beyond the first of each object: chatter),
+L = distinct objects lifted (held with the arm up), H = fraction of steps
+holding an object, O = objects put outside:
 
-    explore = E
-    grasp   = G + 2 H + 0.2 B + 0.5 E
-    outside = 3 O + 0.5 L + G + H + 0.2 B + 0.5 E
+    explore = X
+    grasp   = G + 2 H + 0.2 B + 0.5 X - 0.1 R
+    outside = 3 O + 0.5 L + G + H + 0.2 B + 0.5 X - 0.1 R
+
+Episodes vary (``legged.conditions``): every episode draws its start pose and
+object layout, its IR noise s.d. and its wheel-command noise s.d. from the
+episode seed (``TRAIN_VARIATION`` in evolution, ``HELDOUT_VARIATION`` in
+validation; ``Variation.duration`` scales the episode length; friction, mass
+and start_pose are not modelled for this robot and ignored).
 """
 
 from __future__ import annotations
@@ -29,6 +42,7 @@ from typing import NamedTuple
 import numpy as np
 
 from legged import ihu
+from legged.conditions import Variation, check_variation, sample
 from legged.ihu import Connection, Module, Network
 from legged.khepera import world
 from legged.khepera.params import (
@@ -36,38 +50,58 @@ from legged.khepera.params import (
     MODULES,
     KheperaParams,
     check_params,
+    coverage_grid,
     ir_angles,
 )
-from legged.stages import Stage
+from legged.stages import Stage, unfrozen
 
 NAME = "khepera"
-PROTOCOLS = ("staged", "single")
-FITNESSES = ("explore", "grasp", "outside")
+PROTOCOLS = ("staged", "single", "unfrozen")
 DEFAULT_GENERATIONS = (30, 30, 40)   # per stage of "staged"; "single" gets the sum [default]
 DEFAULT_EPISODES = 2                 # episodes per fitness evaluation [default]
 _SENSOR = set(IR_MODULES) | {"barrier"}
 DEFAULT_PARAMS = KheperaParams()
 
+# weights of the episode terms per stage fitness [default; tuned on seeds 11 and 12]
+FITNESS_WEIGHTS: dict[str, dict[str, float]] = {
+    "explore": {"explore": 1.0},
+    "grasp": {"grasped": 1.0, "holding": 2.0, "sensed": 0.2, "explore": 0.5,
+              "regrasps": -0.1},
+    "outside": {"outside": 3.0, "lifted": 0.5, "grasped": 1.0, "holding": 1.0,
+                "sensed": 0.2, "explore": 0.5, "regrasps": -0.1},
+}
+FITNESSES = tuple(FITNESS_WEIGHTS)
+
+# episode conditions [default]: evolution draws from TRAIN_VARIATION; validation from
+# the wider HELDOUT_VARIATION on unseen seeds, and on HELDOUT_LONG (twice as long)
+TRAIN_VARIATION = Variation(sensor_noise=(0.02, 0.08), actuator_noise=(0.0, 0.05))
+HELDOUT_VARIATION = Variation(sensor_noise=(0.02, 0.10), actuator_noise=(0.0, 0.10))
+HELDOUT_LONG = HELDOUT_VARIATION._replace(duration=2.0)
+NOMINAL = Variation(sensor_noise=(0.05, 0.05))    # fixed IR noise 0.05, no wheel noise
+
 
 class KheperaTask(NamedTuple):
-    """What a stage evaluates: a fitness name (FITNESSES) and the world parameters."""
+    """What a stage evaluates: a fitness name (FITNESSES), the world, the episode variation."""
 
     fitness: str
     params: KheperaParams = KheperaParams()
+    variation: Variation = TRAIN_VARIATION
 
 
 class EpisodeStats(NamedTuple):
     """Counts of one episode (see the module docstring)."""
 
-    explore: float
-    sensed: int
-    grasped: int
-    outside: int
-    touch_steps: int
-    grasps: int
-    drops: int
-    lifted: int
-    holding: float
+    motion: float        # M, signed forward motion in [-1, 1]
+    coverage: float      # C, share of coverage cells visited in [0, 1]
+    sensed: int          # B
+    grasped: int         # G
+    outside: int         # O
+    touch_steps: int     # steps touching a wall
+    grasps: int          # grasp events
+    drops: int           # releases on the floor
+    lifted: int          # L
+    holding: float       # H
+    steps: int           # control steps of the episode
 
 
 def build_network() -> Network:
@@ -85,23 +119,27 @@ def _pairs(new: tuple[str, ...], old: tuple[str, ...]) -> tuple[tuple[str, str],
 
 
 def stages(protocol: str, generations: tuple[int, int, int] = DEFAULT_GENERATIONS,
-           episodes: int = DEFAULT_EPISODES,
-           params: KheperaParams = DEFAULT_PARAMS) -> tuple[Stage, ...]:
+           episodes: int = DEFAULT_EPISODES, params: KheperaParams = DEFAULT_PARAMS,
+           variation: Variation = TRAIN_VARIATION) -> tuple[Stage, ...]:
     """Stage list of ``protocol``; "single" runs sum(generations) generations (same budget)."""
     check_params(params)
+    check_variation(variation)
     g1, g2, g3 = (int(g) for g in generations)
     s1 = IR_MODULES + ("wheel_l", "wheel_r")
     s2 = ("barrier", "gripper")
     s3 = ("arm",)
     if protocol == "staged":
-        return (Stage("explore", s1, _pairs(s1, ()), KheperaTask("explore", params),
-                      g1, episodes),
-                Stage("grasp", s2, _pairs(s2, s1), KheperaTask("grasp", params), g2, episodes),
-                Stage("outside", s3, _pairs(s3, s1 + s2), KheperaTask("outside", params),
-                      g3, episodes))
+        return (Stage("explore", s1, _pairs(s1, ()),
+                      KheperaTask("explore", params, variation), g1, episodes),
+                Stage("grasp", s2, _pairs(s2, s1), KheperaTask("grasp", params, variation),
+                      g2, episodes),
+                Stage("outside", s3, _pairs(s3, s1 + s2),
+                      KheperaTask("outside", params, variation), g3, episodes))
+    if protocol == "unfrozen":
+        return unfrozen(stages("staged", generations, episodes, params, variation))
     if protocol == "single":
-        return (Stage("all", MODULES, _pairs(MODULES, ()), KheperaTask("outside", params),
-                      g1 + g2 + g3, episodes),)
+        return (Stage("all", MODULES, _pairs(MODULES, ()),
+                      KheperaTask("outside", params, variation), g1 + g2 + g3, episodes),)
     raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
 
 
@@ -116,7 +154,7 @@ def _network() -> Network:
 
 
 def _run(genome: np.ndarray, active: np.ndarray, params: KheperaParams, seed: int,
-         record: bool):
+         record: bool, variation: Variation = NOMINAL):
     net = _network()
     genome = np.ascontiguousarray(genome, dtype=np.float64)
     if genome.shape != (net.n_params,):
@@ -124,39 +162,60 @@ def _run(genome: np.ndarray, active: np.ndarray, params: KheperaParams, seed: in
     active = np.ascontiguousarray(active, dtype=np.bool_)
     if active.shape != (net.n_modules,):
         raise ValueError(f"active must have shape ({net.n_modules},), got {active.shape}")
-    n = int(params.steps) + 1 if record else 1
+    cond = sample(variation, int(seed))
+    steps = max(1, int(round(int(params.steps) * cond.duration)))
+    n = steps + 1 if record else 1
     traj = np.zeros((n, 7))
     obj = np.zeros((n, int(params.n_objects), 3))
     stats = np.zeros(world.N_STATS)
-    world.run_episode(net.arrays, genome, active, params, ir_angles(), int(seed), record,
+    n_x, n_y = coverage_grid(params)
+    world.run_episode(net.arrays, genome, active, params, ir_angles(), int(seed), steps,
+                      cond.sensor_noise, cond.actuator_noise,
+                      world.travel_steps(params.arm_time, params.dt),
+                      world.travel_steps(params.grip_time, params.dt), n_x, n_y, record,
                       traj, obj, stats)
-    s = EpisodeStats(float(stats[0]), *(int(round(v)) for v in stats[1:8]), float(stats[8]))
+    s = EpisodeStats(float(stats[world.S_MOTION]), float(stats[world.S_COVERAGE]),
+                     *(int(round(v)) for v in stats[world.S_SENSED:world.S_HOLDING]),
+                     float(stats[world.S_HOLDING]), steps)
     return s, traj, obj
 
 
-def episode(genome: np.ndarray, active: np.ndarray, params: KheperaParams,
-            seed: int) -> EpisodeStats:
-    """Counts of one episode (no recording)."""
-    return _run(genome, active, params, seed, False)[0]
+def episode(genome: np.ndarray, active: np.ndarray, params: KheperaParams, seed: int,
+            variation: Variation = NOMINAL) -> EpisodeStats:
+    """Counts of one episode (no recording); ``variation`` default: fixed IR noise 0.05."""
+    return _run(genome, active, params, seed, False, variation)[0]
+
+
+def fitness_terms(s: EpisodeStats) -> dict[str, float]:
+    """The terms the stage fitnesses weigh (letters of the module docstring)."""
+    return {"explore": 0.5 * (s.motion + s.coverage), "sensed": float(s.sensed),
+            "grasped": float(s.grasped), "regrasps": float(s.grasps - s.grasped),
+            "lifted": float(s.lifted), "holding": float(s.holding),
+            "outside": float(s.outside)}
 
 
 def fitness_of(name: str, s: EpisodeStats) -> float:
-    """The stage fitness ``name`` of an episode's counts (formulas in the module docstring)."""
-    if name == "explore":
-        return s.explore
-    if name == "grasp":
-        return s.grasped + 2.0 * s.holding + 0.2 * s.sensed + 0.5 * s.explore
-    if name == "outside":
-        return (3.0 * s.outside + 0.5 * s.lifted + s.grasped + s.holding + 0.2 * s.sensed
-                + 0.5 * s.explore)
-    raise ValueError(f"fitness must be one of {FITNESSES}, got {name!r}")
+    """The stage fitness ``name`` of an episode's counts (``FITNESS_WEIGHTS``)."""
+    if name not in FITNESS_WEIGHTS:
+        raise ValueError(f"fitness must be one of {FITNESSES}, got {name!r}")
+    terms = fitness_terms(s)
+    return float(sum(w * terms[t] for t, w in FITNESS_WEIGHTS[name].items()))
 
 
 def evaluate(genome: np.ndarray, active: np.ndarray, task: KheperaTask, seed: int) -> float:
     """Fitness of one episode (higher is better)."""
     if task.fitness not in FITNESSES:
         raise ValueError(f"fitness must be one of {FITNESSES}, got {task.fitness!r}")
-    return fitness_of(task.fitness, episode(genome, active, task.params, seed))
+    return fitness_of(task.fitness, episode(genome, active, task.params, seed, task.variation))
+
+
+def episode_report(genome: np.ndarray, active: np.ndarray, task: KheperaTask,
+                   seed: int) -> dict[str, float]:
+    """Fitness, the explore score and every count of one episode (for validation)."""
+    s = episode(genome, active, task.params, seed, task.variation)
+    return {"fitness": fitness_of(task.fitness, s),
+            "explore": fitness_terms(s)["explore"], **{k: float(v) for k, v in
+                                                      s._asdict().items()}}
 
 
 def replay(genome: np.ndarray, active: np.ndarray, task: KheperaTask, seed: int,
@@ -164,7 +223,7 @@ def replay(genome: np.ndarray, active: np.ndarray, task: KheperaTask, seed: int,
     """Run one recorded episode, draw ``out``.png and ``out``.gif, return fitness and counts."""
     from legged.khepera import draw
 
-    s, traj, obj = _run(genome, active, task.params, seed, True)
+    s, traj, obj = _run(genome, active, task.params, seed, True, task.variation)
     f = fitness_of(task.fitness, s)
     out = Path(out)
     title = f"Khepera, task {task.fitness}, seed {seed}: fitness {f:.3f}"

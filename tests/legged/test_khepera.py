@@ -17,7 +17,8 @@ NO_STATE = np.zeros(0, np.int64)
 
 def _ir(x, y, theta, obj_xy=NO_OBJ, obj_state=NO_STATE, noisy=False, seed=0, step=0):
     out = np.zeros(6)
-    W.read_ir(x, y, theta, ir_angles(), obj_xy, obj_state, P, seed, step, noisy, out)
+    W.read_ir(x, y, theta, ir_angles(), obj_xy, obj_state, P, seed, step,
+              0.05 if noisy else 0.0, out)
     return out
 
 
@@ -140,13 +141,23 @@ def test_straight_driving_robot_reaches_a_wall_and_never_overlaps_it():
     step = np.hypot(*np.diff(traj[:, :2], axis=0).T)
     assert step.max() == pytest.approx(0.9 * P.v_max * P.dt, rel=1e-9)
     assert s.touch_steps > 0
-    # explore term: speed 0.9, no turning, zero on touching steps
-    assert s.explore == pytest.approx(0.9 * (P.steps - s.touch_steps) / P.steps, abs=0.01)
+    # motion term: speed 0.9, no turning, zero on touching steps
+    assert s.motion == pytest.approx(0.9 * (P.steps - s.touch_steps) / P.steps, abs=0.01)
+    # coverage: the cells of the 10 x 6 grid on the straight path, start cell not counted
+    cells = {(min(9, int(x / 0.06)), min(5, int(y / 0.06))) for x, y in traj[:, :2]}
+    assert s.coverage == pytest.approx((len(cells) - 1) / 59)
 
 
 def test_spinning_in_place_scores_no_exploration():
     s = R.episode(_genome_driving(-0.5, 0.5), np.ones(11, bool), P, 1)
-    assert s.explore == 0.0 and s.touch_steps == 0
+    assert s.motion == 0.0 and s.coverage == 0.0 and s.touch_steps == 0
+    assert R.fitness_of("explore", s) == 0.0
+
+
+def test_driving_backward_counts_against_the_motion_term():
+    s = R.episode(_genome_driving(-0.9, -0.9), np.ones(11, bool), P, 4)
+    assert s.motion < -0.1
+    assert s.motion == pytest.approx(-0.9 * (P.steps - s.touch_steps) / P.steps, abs=0.01)
 
 
 def test_same_seed_same_episode_and_objects_start_apart():
