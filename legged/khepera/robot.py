@@ -24,8 +24,8 @@ L = distinct objects lifted (held with the arm up), H = fraction of steps
 holding an object, O = objects put outside:
 
     explore = X
-    grasp   = G + 2 H + 0.2 B + 0.5 X - 0.1 R
-    outside = 3 O + 0.5 L + G + H + 0.2 B + 0.5 X - 0.1 R
+    grasp   = G + 2 H + 0.2 B + 0.5 X - 0.25 R
+    outside = 3 O + 0.5 L + G + H + 0.2 B + 0.5 X - 0.25 R
 
 Episodes vary (``legged.conditions``): every episode draws its start pose and
 object layout, its IR noise s.d. and its wheel-command noise s.d. from the
@@ -62,13 +62,14 @@ DEFAULT_EPISODES = 2                 # episodes per fitness evaluation [default]
 _SENSOR = set(IR_MODULES) | {"barrier"}
 DEFAULT_PARAMS = KheperaParams()
 
-# weights of the episode terms per stage fitness [default; tuned on seeds 11 and 12]
+# weights of the episode terms per stage fitness [default; chosen on tuning seeds 11 and 12:
+# the re-grasp cost after a seed-11 single-stage champion re-grasped ~9 times an episode]
 FITNESS_WEIGHTS: dict[str, dict[str, float]] = {
     "explore": {"explore": 1.0},
     "grasp": {"grasped": 1.0, "holding": 2.0, "sensed": 0.2, "explore": 0.5,
-              "regrasps": -0.1},
+              "regrasps": -0.25},
     "outside": {"outside": 3.0, "lifted": 0.5, "grasped": 1.0, "holding": 1.0,
-                "sensed": 0.2, "explore": 0.5, "regrasps": -0.1},
+                "sensed": 0.2, "explore": 0.5, "regrasps": -0.25},
 }
 FITNESSES = tuple(FITNESS_WEIGHTS)
 

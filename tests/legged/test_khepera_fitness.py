@@ -32,7 +32,7 @@ def _stats(**kw):
     (dict(motion=-0.5), -0.25, -0.125, -0.125),
     (dict(sensed=3), 0.0, 0.6, 0.6),
     (dict(grasped=2, grasps=2), 0.0, 2.0, 2.0),
-    (dict(grasped=1, grasps=6), 0.0, 1.0 - 0.5, 1.0 - 0.5),     # 5 re-grasps cost 0.1 each
+    (dict(grasped=1, grasps=6), 0.0, 1.0 - 1.25, 1.0 - 1.25),   # 5 re-grasps, 0.25 each
     (dict(holding=0.25), 0.0, 0.5, 0.25),
     (dict(lifted=2), 0.0, 0.0, 1.0),
     (dict(outside=2), 0.0, 0.0, 6.0),
@@ -50,9 +50,9 @@ def test_a_full_episode_record_sums_its_terms():
                lifted=2, outside=1)
     x = 0.5 * (0.5 + 0.3)
     assert R.fitness_of("explore", s) == pytest.approx(x)
-    assert R.fitness_of("grasp", s) == pytest.approx(3 + 2 * 0.5 + 0.2 * 4 + 0.5 * x - 0.2)
+    assert R.fitness_of("grasp", s) == pytest.approx(3 + 2 * 0.5 + 0.2 * 4 + 0.5 * x - 0.5)
     assert R.fitness_of("outside", s) == pytest.approx(3 * 1 + 0.5 * 2 + 3 + 0.5 + 0.2 * 4
-                                                       + 0.5 * x - 0.2)
+                                                       + 0.5 * x - 0.5)
     with pytest.raises(ValueError, match="fitness"):
         R.fitness_of("carry", s)
 
