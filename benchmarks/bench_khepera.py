@@ -69,7 +69,7 @@ def main(out: Path) -> dict:
     gen = statistics.median(gen_times)
     n_gen = sum(study.GENERATIONS)
     episodes_per_run = study.GA.pop_size * n_gen * study.EPISODES
-    runs = 2 * study.RUNS
+    runs = len(study.PROTOCOLS) * study.RUNS
     cpu_s = runs * n_gen * gen
     res = {
         "machine": machine(),

@@ -58,7 +58,7 @@ from swarm.kernels.rng import derive_seeds
 PROTOCOLS = ("staged", "single", "unfrozen")
 COLOURS = {"staged": "tab:blue", "single": "tab:red", "unfrozen": "tab:green"}
 RUNS = 30                                # runs per protocol [seed: the chapter's protocol]
-GENERATIONS = (20, 20, 30)               # per stage; single stage gets 70 [default]
+GENERATIONS = (15, 15, 20)               # per stage; single stage gets 50 [default]
 EPISODES = 2                             # episodes per fitness evaluation [default]
 WORLD = KheperaParams(steps=300)         # 30 s episodes
 # the one documented reduction, the same for every protocol: population 50 instead of
