@@ -33,10 +33,12 @@ Method
    median over populations of each generation's best walking fitness, with
    bootstrap 95 % bands, against evaluations and against nominal simulated
    seconds (episodes x episode length; a fall ends an episode earlier).
-5. Verdict on the claim, from the staged share k/n of WALKS with its Wilson
-   95 % interval: SUPPORTED if the interval reaches 87 %; otherwise NOT
-   SUPPORTED if the training-fitness rule alone would reach 87 % (the
-   fitness rises but the gait is not a walk), else CONTRADICTED.
+5. Verdict on the claim, from the staged share k/n of WALKS after G stage-4
+   generations with its Wilson 95 % interval: SUPPORTED if the interval
+   reaches 87 % and G <= 37; CONTRADICTED if it stays below 87 % with G >= 37
+   and the training-fitness rule also stays below; NOT SUPPORTED otherwise
+   (the fitness rises but the gait is not a walk; or G < 37 and too few walk,
+   which fewer generations than the claim's cannot contradict; or G > 37).
 
 Seeds: sizes and gait thresholds were chosen looking only at the populations
 of the earlier study (root ``TUNING_ROOT``) and ``TUNING_SEEDS``; the reported
@@ -47,7 +49,7 @@ checkpointed every generation and validated once (``validation.json``), so an
 interrupted study resumes with ``--resume`` and a summary of the finished
 populations can be written at any time with ``--summary-only``.
 
-    python -m studies.quadruped_stages OUT [--populations 30] [--pop-size 10]
+    python -m studies.quadruped_stages OUT [--populations 30] [--pop-size 16]
         [--size reduced|full] [--workers 2] [--resume] [--summary-only] [--smoke]
 """
 
@@ -236,26 +238,31 @@ def verdict(rows: list[dict]) -> tuple[str, dict]:
     st = [r for r in rows if r["design"] == "staged"]
     n = len(st)
     if n == 0:
-        return "NOT TESTED: no finished staged population.", {}
-    if st[0]["walk_stage_generations"] < CLAIM_GENERATION:
-        return (f"NOT TESTED: stage 4 ran {st[0]['walk_stage_generations']} generations, "
-                f"fewer than the claim's {CLAIM_GENERATION}."), {}
+        return "NOT SUPPORTED: no finished staged population to test it on.", {}
+    gens = st[0]["walk_stage_generations"]
     k = sum(r["walks"] for r in st)
     kf = sum(r["fitness_rule_walks_by_gen37"] for r in st)
     lo, hi = wilson(k, n)
     flo, fhi = wilson(kf, n)
     nums = {"n": n, "walks": k, "ci95": (lo, hi), "fitness_rule": kf,
-            "fitness_rule_ci95": (flo, fhi)}
-    text = (f"{k} of {n} staged champions after {CLAIM_GENERATION} stage-4 generations walk "
-            f"on unseen episodes ({100 * k / n:.0f} %, 95 % CI {100 * lo:.0f}-{100 * hi:.0f} "
-            f"%; claimed {100 * CLAIM_SHARE:.0f} %); by the training-fitness rule "
-            f"{kf} of {n} ({100 * kf / n:.0f} %, CI {100 * flo:.0f}-{100 * fhi:.0f} %).")
-    if hi >= CLAIM_SHARE:
+            "fitness_rule_ci95": (flo, fhi), "walk_stage_generations": gens}
+    text = (f"{k} of {n} staged champions after {gens} stage-4 generations walk on unseen "
+            f"episodes ({100 * k / n:.0f} %, 95 % CI {100 * lo:.0f}-{100 * hi:.0f} %; "
+            f"claimed {100 * CLAIM_SHARE:.0f} % after {CLAIM_GENERATION}); by the "
+            f"training-fitness rule {kf} of {n} ({100 * kf / n:.0f} %, CI "
+            f"{100 * flo:.0f}-{100 * fhi:.0f} %).")
+    if hi >= CLAIM_SHARE and gens <= CLAIM_GENERATION:
         return "SUPPORTED: " + text, nums
-    if fhi >= CLAIM_SHARE:
-        return ("NOT SUPPORTED: " + text + " The fitness rises as claimed but the gait "
-                "measures do not show walking."), nums
-    return "CONTRADICTED: " + text, nums
+    if hi < CLAIM_SHARE and gens >= CLAIM_GENERATION:
+        if fhi >= CLAIM_SHARE:
+            return ("NOT SUPPORTED: " + text + " The fitness rises as claimed but the gait "
+                    "measures do not show walking."), nums
+        return "CONTRADICTED: " + text, nums
+    why = (f"stage 4 ran {gens} generations, fewer than the claim's {CLAIM_GENERATION}, so "
+           "too few walkers cannot contradict it" if gens < CLAIM_GENERATION else
+           f"stage 4 ran {gens} generations, more than the claim's {CLAIM_GENERATION}, so "
+           "walkers at the end cannot support it")
+    return f"NOT SUPPORTED: {text} ({why}).", nums
 
 
 # ---- curves -------------------------------------------------------------------
@@ -316,7 +323,7 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def main(out: str | Path, smoke: bool = False, populations: int = 30, pop_size: int = 10,
+def main(out: str | Path, smoke: bool = False, populations: int = 30, pop_size: int = 16,
          size: str = "reduced", workers: int = 2, executor: str = "process",
          resume: bool = False, summary_only: bool = False, n_val: int = validation.N_SEEDS,
          command: str = "") -> dict:
@@ -501,7 +508,7 @@ def _cli() -> None:
     ap = argparse.ArgumentParser(description="Staged vs unfrozen vs single-stage quadruped")
     ap.add_argument("out")
     ap.add_argument("--populations", type=int, default=30)
-    ap.add_argument("--pop-size", type=int, default=10)
+    ap.add_argument("--pop-size", type=int, default=16)
     ap.add_argument("--size", choices=("full", "reduced"), default="reduced")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--executor", default="process")

@@ -31,6 +31,12 @@ NOMINAL = Variation(start_pose=0.0)
 #: mass x0.9-1.1. The held-out conditions (``legged.quadruped.validation``) lie outside.
 TRAINING = Variation(sensor_noise=(0.0, 0.02), actuator_noise=(0.0, 0.02),
                      friction=(0.75, 1.25), mass=(0.9, 1.1), start_pose=1.0)
+#: Conditions of the episodes in the air (stages 1-3) [default]: the start pose only.
+#: Friction and mass do not matter there, and noise drowned the weak fitness gradient
+#: of a not yet oscillating joint at the study's small population (tuning seed, stage 1,
+#: population 16, 10 generations: best 0.03 with noise, 0.83 with the start pose only,
+#: 0.99 unvaried).
+AIR = Variation(start_pose=1.0)
 
 
 def start_offsets(scale: float, seed: int) -> list[float] | None:

@@ -23,9 +23,10 @@ Protocols (stage lists; see docs/quadruped.md §3 for the reasoning):
 Sizes: ``<protocol>`` (full), ``<protocol>_reduced`` (the committed study) and
 ``<protocol>_smoke`` (a few generations and short episodes, for tests).
 
-Every evaluation episode draws its conditions from its seed
-(``conditions.TRAINING``: start pose, sensor and actuator noise, friction,
-torso mass); ``episode_report`` adds the gait measures used by validation.
+Every evaluation episode draws its conditions from its seed (on the ground
+``conditions.TRAINING``: start pose, sensor and actuator noise, friction,
+torso mass; in the air ``conditions.AIR``: the start pose);
+``episode_report`` adds the gait measures used by validation.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ import numpy as np
 
 from legged.ihu import Network
 from legged.quadruped import draw, gait
-from legged.quadruped.conditions import TRAINING, episode_world
+from legged.quadruped.conditions import AIR, TRAINING, episode_world
 from legged.quadruped.controller import (
     NetworkDriver,
     build_quadruped_network,
@@ -66,9 +67,9 @@ SIZES = ("", "_reduced", "_smoke")
 PROTOCOLS = tuple(d + z for z in SIZES for d in DESIGNS)
 
 # generations per stage (1, 2, 3, 4) of each protocol size [default]
-GENERATIONS = {"": (20, 30, 40, 80), "_reduced": (25, 4, 6, 37), "_smoke": (1, 1, 1, 2)}
+GENERATIONS = {"": (20, 30, 40, 80), "_reduced": (10, 3, 5, 20), "_smoke": (1, 1, 1, 2)}
 EPISODES = {"": 3, "_reduced": 1, "_smoke": 1}               # per evaluation, every stage
-AIR_DURATION = {"": 5.0, "_reduced": 4.0, "_smoke": 2.0}     # s, stages 1-3 episodes
+AIR_DURATION = {"": 5.0, "_reduced": 3.0, "_smoke": 2.0}     # s, stages 1-3 episodes
 WALK_DURATION = {"": 8.0, "_reduced": 4.0, "_smoke": 2.0}    # s, stage-4 episodes
 FIRST_JOINT = 0                                              # LF.J1, stage 1 [default]
 
@@ -123,7 +124,7 @@ def stages(protocol: str) -> tuple[Stage, ...]:
     first = (sensor_name(FIRST_JOINT), motor_name(FIRST_JOINT))
     others = tuple(n for n in names if n not in first)
     rest = [j for j in range(N_JOINTS) if j != FIRST_JOINT]
-    in_air = {"duration": air, "transient": transient, "variation": TRAINING}
+    in_air = {"duration": air, "transient": transient, "variation": AIR}
     staged = (
         Stage("one_joint", first, tuple(pair_links([FIRST_JOINT])),
               QuadrupedTask("oscillate", joints=(FIRST_JOINT,), **in_air),

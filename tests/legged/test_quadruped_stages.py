@@ -28,10 +28,12 @@ from swarm.kernels import rng
 NET = robot.build_network()
 DEFAULT = QuadrupedSpec()
 
-# A stage-1 module (LF.J1 sensor and motor IHU, then the two pair links) that
-# oscillates well: the stage-1 champion of an evolution on the tuning seed
-# (staged_reduced, population 8). Only an input here; its scores are computed.
-GOOD_JOINT_MODULE = None
+# A stage-1 module (LF.J1 sensor and motor IHU: w_own, w_ii, b each; then the links
+# pos->mot, mot->pos) that oscillates well: the stage-1 genes of population 0 of the
+# earlier quadruped study (tuning data). Only an input here; its scores are computed.
+GOOD_JOINT_MODULE = (-0.3534778893013135, 0.8767998632646894, 0.11119329364452435,
+                     0.4244412907802599, 0.8562878734896329, -0.16741077130227056,
+                     0.49692223002772545, -0.6592842879387715)
 
 
 def _ramp() -> np.ndarray:
@@ -84,15 +86,19 @@ def test_stage_2_generation_0_holds_the_copy_and_it_oscillates_every_joint(tmp_p
     assert np.all(d[:, ~own[1]] == 0.0) and 0.0 < np.abs(d).max() < 1.0
 
 
-@pytest.mark.skipif(GOOD_JOINT_MODULE is None, reason="no tuned stage-1 module recorded")
 def test_a_well_oscillating_stage_1_module_copied_to_all_joints_scores_near_one():
     stages = robot.stages("staged")
+    own = own_masks(NET, stages)
     g1 = np.zeros(NET.n_params)
-    g1[own_masks(NET, stages)[0]] = GOOD_JOINT_MODULE
-    a1 = active_modules(NET, stages, 0)
-    assert robot.evaluate(g1, a1, stages[0].task, 0) > 0.9
-    g2 = robot.inherit_first_joint(NET, g1, own_masks(NET, stages)[1])
-    assert robot.evaluate(g2, active_modules(NET, stages, 1), stages[1].task, 0) > 0.9
+    g1[own[0]] = GOOD_JOINT_MODULE
+    a1, a2 = active_modules(NET, stages, 0), active_modules(NET, stages, 1)
+    g2 = robot.inherit_first_joint(NET, g1, own[1])
+    for seed in (0, 1):                          # two varied episodes (training conditions)
+        assert robot.evaluate(g1, a1, stages[0].task, seed) > 0.95
+        assert robot.evaluate(g2, a2, stages[1].task, seed) > 0.95      # measured 0.98
+    # without the copy (the other joints' modules at 0) stage 2 starts near 1/12: LF.J1
+    # alone, plus the little the actuator noise makes the silent joints score
+    assert robot.evaluate(g1, a2, stages[1].task, 0) < 0.15
 
 
 # ---- the stage-3 champion at stage-4 generation 0 -----------------------------------------
