@@ -171,6 +171,9 @@ def population_row(out: Path, design: str, i: int, seed: int, protocol: str) -> 
         "fitness_rule_first_generation": int(ws[hits[0], 1]) if hits.size else "",
         "fitness_rule_first_evaluations": int(ws[hits[0], 2]) if hits.size else "",
         "training_best_fitness": c["fitness"],
+        "walk_gen0_best": float(ws[0, 3]),
+        "stage_best": " ".join(f"{log[log[:, 0] == k, 3].max():.3f}"
+                               for k in range(int(log[:, 0].max()) + 1)),
         "evaluations": int(log[-1, 2]),
         "nominal_sim_s": float(nominal_sim_seconds(log, protocol)[-1]),
         "walk_stage_generations": int(ws.shape[0]),
@@ -435,6 +438,9 @@ def _design_table(rows: list[dict]) -> dict:
             "n": len(rs), "walks": k, "walks_ci95": wilson(k, len(rs)), "robust": kr,
             "robust_ci95": wilson(kr, len(rs)), "fitness_rule_by_gen37": kf,
             "median_training_best": float(np.median([r["training_best_fitness"] for r in rs])),
+            "median_walk_gen0_best": float(np.median([r["walk_gen0_best"] for r in rs])),
+            "stage1_oscillator": int(sum(float(r["stage_best"].split()[0]) >= 0.5
+                                         for r in rs)) if d != "single" else None,
             "median_heldout_seeds_fitness": float(np.median(
                 [r["heldout_seeds_fitness"] for r in rs])),
             "median_heldout_fitness": float(np.median([r["heldout_fitness"] for r in rs])),
@@ -480,6 +486,13 @@ def write_summary(out: Path, summary: dict, curves: Path, suffix: str) -> None:
             f"{100 * s['falls_share']:.0f} % |")
     lines += ["", "Medians over populations; gait columns from the unseen-seed episodes "
               "(min foot stance: the least-used foot's share of steps on the floor).", "",
+              "| protocol | walking-stage generation 0 best (training) | populations whose "
+              "stage 1 reached an oscillation score >= 0.5 |", "|---|---|---|"]
+    for d, s in summary["designs"].items():
+        osc = "-" if s["stage1_oscillator"] is None else f"{s['stage1_oscillator']}/{s['n']}"
+        lines.append(f"| {d} | {s['median_walk_gen0_best']:.3f} | {osc} |")
+    lines += ["", "Per population, `stage_best` in results.csv lists the best training fitness "
+              "of each stage.", "",
               "## Tests", "",
               "| measure | test | a | b | a | b | effect | p | p (Holm) |",
               "|---|---|---|---|---|---|---|---|---|"]
