@@ -295,6 +295,44 @@ def write_summary(out: Path, rows: list[dict], cfg: dict) -> tuple[str, str]:
     return label, text
 
 
+BEHAVIOUR = ("sensed", "grasped", "regrasps", "lifted", "holding", "outside", "motion",
+             "coverage", "touch_share")
+
+
+def behaviour(champions: list[dict], world: KheperaParams, n_val: int) -> dict:
+    """Per protocol, the mean per-episode behaviour of the final champions (referee check).
+
+    Held-out seeds and variation as in validation: objects brought into the
+    gripper, grasped, re-grasped, lifted, share of steps holding, put outside,
+    signed motion, coverage and share of steps touching a wall.
+    """
+    seeds = heldout_seeds(VALIDATION_ROOT, n_val)
+    task = khepera.KheperaTask("outside", world, khepera.HELDOUT_VARIATION)
+    active = np.ones(11, dtype=np.bool_)
+    out: dict = {}
+    for p in PROTOCOLS:
+        per = []
+        for ch in (c for c in champions if c["protocol"] == p):
+            for s in seeds:
+                e = khepera.episode(np.array(ch["genome"]), active, world, s, task.variation)
+                per.append({"sensed": e.sensed, "grasped": e.grasped,
+                            "regrasps": e.grasps - e.grasped, "lifted": e.lifted,
+                            "holding": e.holding, "outside": e.outside, "motion": e.motion,
+                            "coverage": e.coverage, "touch_share": e.touch_steps / e.steps})
+        if per:
+            out[p] = {k: float(np.mean([r[k] for r in per])) for k in BEHAVIOUR}
+    return out
+
+
+def _behaviour_lines(table: dict) -> list[str]:
+    lines = ["", "Referee check: mean per held-out episode of the final champions",
+             "", "| protocol | " + " | ".join(BEHAVIOUR) + " |",
+             "|---|" + "---|" * len(BEHAVIOUR)]
+    for p, row in table.items():
+        lines.append(f"| {p} | " + " | ".join(f"{row[k]:.2f}" for k in BEHAVIOUR) + " |")
+    return lines
+
+
 def analyse(out: Path, rows: list[dict], cfg: dict) -> dict:
     """Curves, summary and the verdict from the rows and the run logs in ``out``."""
     logs = {p: [read_log(Path(r["out_dir"])) for r in rows if r["protocol"] == p]
@@ -302,6 +340,14 @@ def analyse(out: Path, rows: list[dict], cfg: dict) -> dict:
     stage_ends = list(np.cumsum(cfg["generations"]) * cfg["pop_size"] * EPISODES)
     plot_curves(logs, stage_ends, cfg["steps"] * cfg["dt"], out / "curves.png")
     label, text = write_summary(out, rows, cfg)
+    if (out / "champions.json").exists():
+        table = behaviour(json.loads((out / "champions.json").read_text()), cfg["world"],
+                          cfg["n_val"])
+        summary = (out / "summary.md").read_text().rstrip("\n").split("\n")
+        at = summary.index("![curves](curves.png)")
+        summary[at:at] = _behaviour_lines(table) + [""]
+        (out / "summary.md").write_text("\n".join(summary) + "\n")
+        (out / "behaviour.json").write_text(json.dumps(table, indent=1) + "\n")
     return {"verdict": label, "text": text, "comparisons": compare(rows)}
 
 
@@ -337,10 +383,13 @@ def main(out: str | Path, smoke: bool = False, runs: int = RUNS, workers: int = 
            "runs": runs, "generations": list(generations),
            "generations_total": int(sum(generations)), "pop_size": int(ga.pop_size),
            "budget": int(ga.pop_size) * int(sum(generations)) * EPISODES,
-           "steps": int(world.steps), "dt": float(world.dt), "n_val": n_val}
+           "steps": int(world.steps), "dt": float(world.dt), "n_val": n_val,
+           "world": world}
     t0 = time.perf_counter()
     if analyse_only:
         rows = read_rows(out / "results.csv")
+        if (out / "manifest.json").exists():       # the command that made the runs
+            cfg["command"] = json.loads((out / "manifest.json").read_text())["command"]
     else:
         specs = [RunSpec("khepera", p, s, str(run_dir(out / p, i)),
                          khepera.stages(p, generations, EPISODES, world))
@@ -362,7 +411,8 @@ def main(out: str | Path, smoke: bool = False, runs: int = RUNS, workers: int = 
     summary = analyse(out, rows, cfg)
     if not analyse_only:
         (out / "manifest.json").write_text(json.dumps({
-            "study": "khepera_stages", "smoke": smoke, **cfg, "workers": workers,
+            "study": "khepera_stages", "smoke": smoke,
+            **{k: v for k, v in cfg.items() if k != "world"}, "workers": workers,
             "executor": executor, "seeds": seeds, "report_root": REPORT_ROOT,
             "tuning_seeds": list(TUNING_SEEDS), "validation_root": VALIDATION_ROOT,
             "validation_episodes": n_val, "episodes": EPISODES, "world": world._asdict(),
