@@ -207,3 +207,26 @@ def test_the_champion_with_zero_new_genes_reproduces_the_previous_stage_exactly(
     rec_seed = next(s for gg, _, _, s, f in calls[:3 * 6] if np.array_equal(gg, champ0)
                     and f == f0)
     assert real(g, active1, stages[0].task, rec_seed) == f0
+
+
+def grasp_and_hold():
+    """Hand-made champion: drive straight; close the gripper while the barrier sees an object."""
+    g = straight()
+    g[NET.slices["barrier"].start] = 2.0                 # y_barrier = tanh(2 x_barrier)
+    g[NET.slices["gripper"].start + 2] = -1.0            # open by default
+    g[NET.slices["barrier->gripper"].start] = 3.0        # ... closed when an object is in
+    return g
+
+
+def test_a_hand_made_grasp_and_hold_champion_grasps_once_per_object_without_chatter():
+    p = KheperaParams(steps=300, n_objects=12)            # a crowded arena: it meets objects
+    episodes = [R.episode(grasp_and_hold(), ALL, p, s, R.TRAIN_VARIATION) for s in range(40)]
+    assert sum(e.grasped for e in episodes) >= 4          # it does meet and grasp objects
+    for e in episodes:
+        assert e.grasps == e.grasped <= 1                 # one grasp, then it holds on
+        assert e.drops == 0
+    held = [e.holding for e in episodes if e.grasped]
+    assert min(held) > 0.05
+    assert R.fitness_of("grasp", episodes[0]) == pytest.approx(
+        episodes[0].grasped + 2 * episodes[0].holding + 0.2 * episodes[0].sensed
+        + 0.25 * (episodes[0].motion + episodes[0].coverage))
