@@ -1,8 +1,12 @@
 """Run a staged evolution: every stage of a protocol, checkpointed every generation.
 
 One evolution (``evolve``) walks the robot's stages in order. Stage k evolves
-only the genes of its mask (``legged.stages.stage_masks``), starting from the
-champion of stage k-1 (stage 0 from zeros). Per generation:
+only the genes of its mask (``legged.stages.stage_masks``). Stage 0 starts
+from random genes (``legged.ga.init``); stage k > 0 inherits: its base genome
+is the champion of stage k-1 mapped by the stage's ``inherit`` hook (default:
+unchanged, new genes 0; ``legged.stages.inherit_base``), genome 0 of its first
+population is that base exactly and the others carry its new genes moved by
+N(0, seed_sigma^2) (``GAParams.seed_sigma``). Per generation:
 
     genomes = ask(state)
     fitness = mean over the stage's episodes of robot.evaluate(genome, active, task, seed_e)
@@ -39,14 +43,22 @@ import numpy as np
 from legged import ga as ga_mod
 from legged import robots
 from legged.ga import GAParams, GAState
-from legged.stages import Stage, active_modules, check_stages, stage_masks
+from legged.stages import (
+    Stage,
+    active_modules,
+    check_stages,
+    inherit_base,
+    inherit_name,
+    own_masks,
+    stage_masks,
+)
 from swarm import parallel
 from swarm.kernels import rng
 
 CHECKPOINT = "checkpoint.npz"
 LOG = "log.csv"
 CHAMPION = "champion.json"
-FORMAT = "legged-checkpoint-1"
+FORMAT = "legged-checkpoint-2"       # 2: stages record freeze and inherit
 LOG_HEADER = "stage,generation,evaluations,best,mean,sd\n"
 DEFAULT_GA = GAParams()
 
@@ -239,13 +251,16 @@ def evolve(robot: str, protocol: str, seed: int, out_dir: str | Path,
     stages = tuple(bot.stages(protocol) if stages is None else stages)
     check_stages(net, stages)
     masks = stage_masks(net, stages)
+    own = own_masks(net, stages)
     stage_seeds = rng.derive_seeds(seed, len(stages))
     out = Path(out_dir)
     ckpt = out / CHECKPOINT
     meta_run = {"format": FORMAT, "robot": robot, "protocol": protocol, "seed": int(seed),
                 "ga": _ga_params_json(ga), "stages": [s.name for s in stages],
                 "generations": [int(s.generations) for s in stages],
-                "episodes": [int(s.episodes) for s in stages], "n_params": net.n_params}
+                "episodes": [int(s.episodes) for s in stages],
+                "freeze": [bool(s.freeze) for s in stages],
+                "inherit": [inherit_name(s) for s in stages], "n_params": net.n_params}
 
     champions: list = []
     log: list = []
@@ -285,8 +300,13 @@ def evolve(robot: str, protocol: str, seed: int, out_dir: str | Path,
             st = stages[k]
             active = active_modules(net, stages, k)
             if state is None:
-                base = champions[-1][0] if champions else np.zeros(net.n_params)
-                state = ga_mod.init(ga, int(stage_seeds[k]), base, masks[k])
+                if champions:
+                    base = inherit_base(net, st, champions[-1][0], own[k])
+                    state = ga_mod.init(ga, int(stage_seeds[k]), base, masks[k],
+                                        seed_mask=own[k])
+                else:
+                    state = ga_mod.init(ga, int(stage_seeds[k]), np.zeros(net.n_params),
+                                        masks[k])
             while state.generation < int(st.generations):
                 if max_generations is not None and ran >= max_generations:
                     return _result(champions, log, False, out, state)
@@ -337,13 +357,14 @@ def _result(champions: list, log: list, finished: bool, out: Path,
 # ---- many runs ---------------------------------------------------------------
 
 def _run_task(task: tuple) -> dict:
-    """Worker task for ``evolve_runs``: one evolution, serial evaluations."""
+    """Worker task for ``evolve_batch``: one evolution, serial evaluations."""
     robot, protocol, seed, out_dir, ga_json, resume, stages = task
     res = evolve(robot, protocol, seed, out_dir, GAParams(**ga_json), resume=resume,
                  stages=stages)
     return {"seed": seed, "out_dir": str(out_dir), "fitness": res.fitness,
             "champion": [float(g) for g in res.champion],
-            "stage_fitness": [float(f) for _, f in res.stage_champions]}
+            "stage_fitness": [float(f) for _, f in res.stage_champions],
+            "stage_champions": [[float(x) for x in g] for g, _ in res.stage_champions]}
 
 
 def run_dir(out_dir: Path, i: int) -> Path:
@@ -351,28 +372,38 @@ def run_dir(out_dir: Path, i: int) -> Path:
     return Path(out_dir) / f"run_{i:03d}"
 
 
-def evolve_runs(robot: str, protocol: str, seeds: Sequence[int], out_dir: str | Path,
-                ga: GAParams = DEFAULT_GA, executor: str = "process", workers: int = 1,
-                scheduler: str | None = None, resume: bool = False,
-                stages: Sequence[Stage] | None = None, progress: bool = False) -> list[dict]:
-    """Independent evolutions, one per seed, in parallel (one run per worker task).
+class RunSpec(NamedTuple):
+    """One evolution of a batch (``evolve_batch``)."""
 
-    Run i writes to ``out_dir/run_{i:03d}``. Returns per run (in seed order):
-    seed, out_dir, final champion and its fitness, per-stage champion fitness.
+    robot: str
+    protocol: str
+    seed: int
+    out_dir: str
+    stages: tuple | None = None        # None: the robot's stages(protocol)
+
+
+def evolve_batch(specs: Sequence[RunSpec], ga: GAParams = DEFAULT_GA,
+                 executor: str = "process", workers: int = 1, scheduler: str | None = None,
+                 resume: bool = False, progress: bool = False,
+                 desc: str = "runs") -> list[dict]:
+    """Independent evolutions (any robots and protocols), one per worker task.
+
+    Returns per spec (in order): seed, out_dir, final champion and its fitness,
+    per-stage champion fitness. A finished run resumed returns its stored result.
     """
-    tasks = [(robot, protocol, int(s), str(run_dir(Path(out_dir), i)), _ga_params_json(ga),
-              resume, None if stages is None else tuple(stages))
-             for i, s in enumerate(seeds)]
+    tasks = [(r.robot, r.protocol, int(r.seed), str(r.out_dir), _ga_params_json(ga), resume,
+              None if r.stages is None else tuple(r.stages)) for r in specs]
     results: list = [None] * len(tasks)
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=len(tasks), desc=f"{robot}/{protocol} runs", unit="run")
+        bar = tqdm(total=len(tasks), desc=desc, unit="run")
     try:
         for oc in parallel.map_tasks(_run_task, tasks, executor=executor, workers=workers,
                                      scheduler=scheduler):
             if not oc.ok:
-                raise RuntimeError(f"run {oc.index} (seed {seeds[oc.index]}) failed:\n"
+                r = specs[oc.index]
+                raise RuntimeError(f"run {oc.index} ({r.protocol}, seed {r.seed}) failed:\n"
                                    f"{oc.error}")
             results[oc.index] = oc.value
             if bar is not None:
@@ -381,3 +412,18 @@ def evolve_runs(robot: str, protocol: str, seeds: Sequence[int], out_dir: str | 
         if bar is not None:
             bar.close()
     return results
+
+
+def evolve_runs(robot: str, protocol: str, seeds: Sequence[int], out_dir: str | Path,
+                ga: GAParams = DEFAULT_GA, executor: str = "process", workers: int = 1,
+                scheduler: str | None = None, resume: bool = False,
+                stages: Sequence[Stage] | None = None, progress: bool = False) -> list[dict]:
+    """Independent evolutions of one protocol, one per seed, in parallel.
+
+    Run i writes to ``out_dir/run_{i:03d}``. Returns per run (in seed order):
+    seed, out_dir, final champion and its fitness, per-stage champion fitness.
+    """
+    specs = [RunSpec(robot, protocol, int(s), str(run_dir(Path(out_dir), i)),
+                     None if stages is None else tuple(stages)) for i, s in enumerate(seeds)]
+    return evolve_batch(specs, ga, executor, workers, scheduler, resume, progress,
+                        desc=f"{robot}/{protocol} runs")
