@@ -430,8 +430,12 @@ class NumpyWorld:
             den = 1.0 + h2
             x1 = (x0 * (1.0 - h2) + y0 * w * sg - v * sg) / den
             y1 = (-x0 * w * sg + y0 * (1.0 - h2) + v * h * sg) / den
+            av = np.abs(v)
+            Tr = T[rows, None]
+            lp = Tr * (av + np.abs(w) * (np.abs(x0) + np.abs(y0) + av * Tr))
             pad = 0.5 * (np.abs(x1 - x0) + np.abs(y1 - y0))
-            box = (np.minimum(x0, x1) - pad <= far_x) & (np.maximum(x0, x1) + pad >= near_x) \
+            box = ~((x0 < near_x - lp) | (x0 > far_x + lp) | (np.abs(y0) > far_x * tan_a + lp)) \
+                & (np.minimum(x0, x1) - pad <= far_x) & (np.maximum(x0, x1) + pad >= near_x) \
                 & (np.minimum(y0, y1) - pad <= far_x * tan_a) \
                 & (np.maximum(y0, y1) + pad >= -far_x * tan_a)
             for a, k in zip(*np.nonzero(~ok & sweep[rows, None] & box), strict=True):
@@ -729,7 +733,11 @@ class NumpyWorld:
             for q in self._floor_near(gx0, gy0, reach, strict=False):
                 dx = float(self.puck_xy[q, 0]) - x
                 dy = float(self.puck_xy[q, 1]) - y
-                sq = self._mouth_entry(c * dx + s * dy, -s * dx + c * dy, v, w, sigma_end)
+                x0, y0 = c * dx + s * dy, -s * dx + c * dy
+                bound = T * (abs(v) + abs(w) * (abs(x0) + abs(y0) + abs(v) * T))
+                if abs(x0 - wp.gripper_offset) > bound or abs(y0) > wp.scoop_half + bound:
+                    continue   # the engine's cheap pre-filter: it cannot reach the mouth
+                sq = self._mouth_entry(x0, y0, v, w, sigma_end)
                 if sq < sigma_min or sq == math.inf:
                     continue
                 key = (sq, -int(self.puck_level[q]), int(q))

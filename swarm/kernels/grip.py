@@ -44,7 +44,7 @@ from numba import njit
 from controllers.api import CMD_GRIP, GRIP_DROP, GRIP_PICK
 from swarm.kernels.collide import static_clearance
 from swarm.kernels.grid import puck_grid_insert, puck_grid_remove, pucks_around
-from swarm.kernels.kinematics import path_line_roots, path_point, sigma_of_time
+from swarm.kernels.kinematics import path_bound, path_line_roots, path_point, sigma_of_time
 from swarm.params import MODE_BECKERS
 
 EVENT_PICKUPS = 0
@@ -91,23 +91,30 @@ def is_covered(q, stack_dist, puck_xy, puck_level, near, n_near):
 
 
 @njit(cache=True, _nrt=False)
-def first_entry(x, y, c, s, v, omega, sigma_min, sigma_end, wp, puck_xy, puck_level, near,
-                n_near):
+def first_entry(x, y, c, s, v, omega, T, sigma_min, wp, puck_xy, puck_level, near, n_near):
     """(puck, sigma) of the first uncovered candidate to enter the mouth at sigma >= sigma_min.
 
-    (x, y, c, s) is the pose at the start of the move. Ties: higher level, then
-    lower index. (-1, inf) if none.
+    (x, y, c, s) is the pose at the start of the move, T its translating time.
+    Ties: higher level, then lower index. (-1, inf) if none.
     """
     best = -1
     best_s = math.inf
     best_level = -1
+    m = wp.gripper_offset
+    half = wp.scoop_half
+    sigma_end = -1.0   # computed when a candidate can reach the mouth
     for a in range(n_near):
         q = near[a]
         dx = puck_xy[q, 0] - x
         dy = puck_xy[q, 1] - y
         x0 = c * dx + s * dy
         y0 = -s * dx + c * dy
-        sq = mouth_entry(x0, y0, v, omega, sigma_end, wp.gripper_offset, wp.scoop_half)
+        reach = path_bound(x0, y0, v, omega, T)
+        if abs(x0 - m) > reach or abs(y0) > half + reach:
+            continue
+        if sigma_end < 0.0:
+            sigma_end = sigma_of_time(omega, T)
+        sq = mouth_entry(x0, y0, v, omega, sigma_end, m, half)
         if sq < sigma_min or sq == math.inf:
             continue
         lv = puck_level[q]
@@ -242,7 +249,6 @@ def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
     y = robots.start_xy[i, 1]
     c = robots.start_cs[i, 0]
     s = robots.start_cs[i, 1]
-    sigma_end = sigma_of_time(w, T)
     m = wp.gripper_offset
     reach = T * math.sqrt(v * v + m * m * w * w) + wp.scoop_half + wp.stack_dist
     gx0 = x + m * c
@@ -251,8 +257,8 @@ def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
     while True:
         n_near = pucks_around(gx0, gy0, reach, pucks.holder, pgrid.counts, pgrid.items,
                               pgrid.shape, pgrid.cell, near)
-        q, sq = first_entry(x, y, c, s, v, w, sigma_min, sigma_end, wp, pucks.xy, pucks.level,
-                            near, n_near)
+        q, sq = first_entry(x, y, c, s, v, w, T, sigma_min, wp, pucks.xy, pucks.level, near,
+                            n_near)
         if q < 0:
             return
         if robots.holding[i] < cap:

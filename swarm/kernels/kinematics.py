@@ -97,6 +97,17 @@ def path_line_roots(x0, y0, v, omega, nx, ny, c):
 
 
 @njit(cache=True, _nrt=False)
+def path_bound(x0, y0, v, omega, T):
+    """Upper bound on the robot-frame path length of (x0, y0) over a move of duration T.
+
+    Its robot-frame speed is at most |v| + |omega| d, and its distance d from the
+    centre grows at most |v| t: no square root, no division (a cheap pre-filter).
+    """
+    av = abs(v)
+    return T * (av + abs(omega) * (abs(x0) + abs(y0) + av * T))
+
+
+@njit(cache=True, _nrt=False)
 def integrate_arc(xy, theta, v, omega, dt, out_xy, out_theta):
     """Advance unicycles exactly along their arcs for one step.
 

@@ -50,7 +50,13 @@ from swarm.kernels.conc import (
     concentration_counts_near,
 )
 from swarm.kernels.grid import cell_range, puck_grid_sort, pucks_around
-from swarm.kernels.kinematics import path_line_roots, path_point, sigma_of_time, wrap_angle
+from swarm.kernels.kinematics import (
+    path_bound,
+    path_line_roots,
+    path_point,
+    sigma_of_time,
+    wrap_angle,
+)
 
 N_SECTORS = 5
 ZONE_EPS = 1e-12   # m: a path point on an edge of the puck-ahead zone counts as inside
@@ -231,7 +237,7 @@ def puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near):
     sy = robots.start_xy[i, 1]
     sc = robots.start_cs[i, 0]
     ss = robots.start_cs[i, 1]
-    sigma_end = sigma_of_time(w, T) if sweep else 0.0
+    sigma_end = -1.0   # computed when a puck can have met the zone
     count = 0
     best = -1
     best_d = math.inf
@@ -245,9 +251,15 @@ def puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near):
             ey = puck_xy[p, 1] - sy
             x0 = sc * ex + ss * ey
             y0 = -ss * ex + sc * ey
+            # cheap rejections: the start lies farther from the zone's box than the path
+            # is long; then the path's box, widened by half its L1 length (an arc of less
+            # than half a turn bulges less), misses the zone's box
+            lp = path_bound(x0, y0, v, w, T)
+            if x0 < near_x - lp or x0 > far_x + lp or abs(y0) > far_x * tan_a + lp:
+                continue
+            if sigma_end < 0.0:
+                sigma_end = sigma_of_time(w, T)
             x1, y1 = path_point(x0, y0, v, w, sigma_end)
-            # cheap rejection: the path's box, widened by half its L1 length (an arc of
-            # less than half a turn bulges less), misses the zone's box
             pad = 0.5 * (abs(x1 - x0) + abs(y1 - y0))
             if min(x0, x1) - pad <= far_x and max(x0, x1) + pad >= near_x and \
                     min(y0, y1) - pad <= far_x * tan_a and max(y0, y1) + pad >= -far_x * tan_a:
