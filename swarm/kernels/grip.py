@@ -9,14 +9,14 @@ Swept scoop [default]: during the move a world-fixed puck centre follows, in
 the robot frame, a rotation about the instantaneous centre plus a translation;
 its coordinates are rational in ``sigma = 2 tan(omega t / 2) / omega``, so the
 time it crosses a line solves a quadratic (``kinematics.path_line_roots``;
-exact, and well conditioned as omega -> 0). A floor puck is caught when its centre crosses the
-mouth inwards during the translating part of the move (``[0, move_time]``) and
-the robot drives forward (``v > 0``) [lit: Beckers' robots push with the scoop,
-reversing leaves the pucks]; the first puck met wins (earliest crossing, then
+exact, and well conditioned as omega -> 0). A floor puck is caught when its
+centre crosses the mouth inwards during the translating part of the move
+(``[0, move_time]``) and the robot drives forward (``v > 0``) [lit: Beckers'
+robots push with the scoop, reversing leaves the pucks]; the first puck met wins (earliest crossing, then
 the top of a stack, then the lowest index: never grid order). A covered puck (a
 floor puck overlapping it lies higher) cannot be scooped; the robot passes over
-it. A puck already on the mouth line at the start of a move belongs to the
-previous move (it is not caught again).
+it. A puck on the mouth line at the start of a forward move (one just put down
+there) enters at once.
 
 Tsankova mode [seed]: the sweep runs on ``GRIP_PICK`` with an empty gripper.
 ``GRIP_DROP`` puts the held puck down at the gripper point, one level above the
