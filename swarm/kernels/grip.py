@@ -12,11 +12,11 @@ time it crosses a line solves a quadratic (``kinematics.path_line_roots``;
 exact, and well conditioned as omega -> 0). A floor puck is caught when its
 centre crosses the mouth inwards during the translating part of the move
 (``[0, move_time]``) and the robot drives forward (``v > 0``) [lit: Beckers'
-robots push with the scoop, reversing leaves the pucks]; the first puck met wins (earliest crossing, then
-the top of a stack, then the lowest index: never grid order). A covered puck (a
-floor puck overlapping it lies higher) cannot be scooped; the robot passes over
-it. A puck on the mouth line at the start of a forward move (one just put down
-there) enters at once.
+robots push with the scoop, reversing leaves the pucks]; the first puck met wins
+(earliest crossing, then the top of a stack, then the lowest index: never grid
+order). A covered puck (a floor puck overlapping it lies higher) cannot be
+scooped; the robot passes over it. A puck on the mouth line at the start of a
+forward move (one just put down there) enters at once.
 
 Tsankova mode [seed]: the sweep runs on ``GRIP_PICK`` with an empty gripper.
 ``GRIP_DROP`` puts the held puck down at the gripper point, one level above the
@@ -76,11 +76,16 @@ def mouth_entry(x0, y0, v, omega, sigma_end, mouth_x, half):
 
 
 @njit(cache=True, _nrt=False)
-def is_covered(q, stack_dist, puck_xy, puck_level, near, n_near):
-    """A floor puck of ``near[:n_near]`` overlapping q lies higher than q."""
+def is_covered(q, wp, pucks, pgrid, buf):
+    """A floor puck overlapping q lies higher than q (buf: scratch for the query)."""
+    puck_xy = pucks.xy
+    puck_level = pucks.level
+    stack_dist = wp.stack_dist
+    n_near = pucks_around(puck_xy[q, 0], puck_xy[q, 1], stack_dist, pucks.holder,
+                          pgrid.counts, pgrid.items, pgrid.shape, pgrid.cell, buf)
     lim2 = stack_dist * stack_dist
     for a in range(n_near):
-        o = near[a]
+        o = buf[a]
         if o == q or puck_level[o] <= puck_level[q]:
             continue
         dx = puck_xy[o, 0] - puck_xy[q, 0]
@@ -91,12 +96,14 @@ def is_covered(q, stack_dist, puck_xy, puck_level, near, n_near):
 
 
 @njit(cache=True, _nrt=False)
-def first_entry(x, y, c, s, v, omega, T, sigma_min, wp, puck_xy, puck_level, near, n_near):
+def first_entry(x, y, c, s, v, omega, T, sigma_min, wp, pucks, pgrid, near, n_near, buf):
     """(puck, sigma) of the first uncovered candidate to enter the mouth at sigma >= sigma_min.
 
     (x, y, c, s) is the pose at the start of the move, T its translating time.
-    Ties: higher level, then lower index. (-1, inf) if none.
+    Ties: higher level, then lower index. (-1, inf) if none. buf: scratch.
     """
+    puck_xy = pucks.xy
+    puck_level = pucks.level
     best = -1
     best_s = math.inf
     best_level = -1
@@ -121,7 +128,7 @@ def first_entry(x, y, c, s, v, omega, T, sigma_min, wp, puck_xy, puck_level, nea
         if best >= 0 and (sq > best_s or (sq == best_s and (lv < best_level or (
                 lv == best_level and q > best)))):
             continue
-        if is_covered(q, wp.stack_dist, puck_xy, puck_level, near, n_near):
+        if is_covered(q, wp, pucks, pgrid, buf):
             continue
         best, best_s, best_level = q, sq, lv
     return best, best_s
@@ -250,15 +257,15 @@ def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
     c = robots.start_cs[i, 0]
     s = robots.start_cs[i, 1]
     m = wp.gripper_offset
-    reach = T * math.sqrt(v * v + m * m * w * w) + wp.scoop_half + wp.stack_dist
+    reach = T * math.sqrt(v * v + m * m * w * w) + wp.scoop_half
     gx0 = x + m * c
     gy0 = y + m * s
     sigma_min = 0.0
     while True:
         n_near = pucks_around(gx0, gy0, reach, pucks.holder, pgrid.counts, pgrid.items,
                               pgrid.shape, pgrid.cell, near)
-        q, sq = first_entry(x, y, c, s, v, w, T, sigma_min, wp, pucks.xy, pucks.level, near,
-                            n_near)
+        q, sq = first_entry(x, y, c, s, v, w, T, sigma_min, wp, pucks, pgrid, near, n_near,
+                            queue)
         if q < 0:
             return
         if robots.holding[i] < cap:

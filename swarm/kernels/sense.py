@@ -356,11 +356,16 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
             if total > 0.0:
                 for k in range(N_SECTORS):
                     obs[i, OBS_CONC + k] /= total
-        # the zone's far corner, plus the distance the centre moved in the last move
+        # around the zone's centre: its far corners, plus the path of that centre in the
+        # last move, its on-the-spot remainder included (a puck the zone passed over lies
+        # within this reach now)
         far = wp.gripper_offset + wp.ahead_reach
-        reach = far * math.sqrt(1.0 + wp.ahead_tan * wp.ahead_tan) + \
-            abs(rv[i]) * robots.move_time[i]
-        n_near = pucks_around(x, y, reach, holder, g_counts, g_items, g_shape, g_cell, near)
+        mid = 0.5 * (wp.gripper_offset + far)
+        half_len = 0.5 * wp.ahead_reach
+        reach = math.sqrt(half_len * half_len + far * far * wp.ahead_tan * wp.ahead_tan) + \
+            robots.move_time[i] * abs(rv[i]) + wp.dt * abs(romega[i]) * mid
+        n_near = pucks_around(x + mid * c, y + mid * s, reach, holder, g_counts, g_items,
+                              g_shape, g_cell, near)
         n_ahead, nearest = puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near)
         obs[i, OBS_PUCK_AHEAD] = n_ahead
         if nearest >= 0:
