@@ -52,7 +52,7 @@ def first_pickup_s(name: str, scen: swarm.Scenario, steer_to_pucks: float,
 @pytest.mark.parametrize("bearing", [-72.0, 72.0, -85.0])
 def test_the_family_reaches_a_pile_at_a_wide_bearing(name, bearing):
     t = first_pickup_s(name, pile_world(bearing, 0.25), 1.0, limit_s=20.0)
-    # 0.25 m at 0.1 m/s after a turn of up to 85 deg: about 3 s (measured 2.2-2.8 s)
+    # 0.25 m at 0.1 m/s after a turn of up to 85 deg: about 3 s (measured 2.1-2.8 s)
     assert t <= 5.0
 
 
