@@ -276,7 +276,7 @@ TEST_MAP: tuple[tuple[str, tuple[str, ...]], ...] = (
                        "tests/swarm/test_grip.py", "tests/swarm/test_faults.py",
                        "tests/swarm/test_determinism.py",
                        "tests/benchmarks/test_numpy_baseline.py")),
-    ("swarm/replicates.py", ("tests/swarm/test_replicates.py", "tests/swarm/test_resume*.py",
+    ("swarm/replicates.py", ("tests/swarm/test_resume*.py", "tests/swarm/test_replicates.py",
                              "tests/studies/test_studies.py")),
     ("swarm/*.py", ("tests/swarm/test_*.py",)),
     ("controllers/*.py", ("tests/controllers/test_*.py",)),
@@ -291,13 +291,14 @@ TEST_MAP: tuple[tuple[str, tuple[str, ...]], ...] = (
 
 
 def tests_for(path: str, root: Path = REPO) -> list[str]:
-    """The test files (relative, existing in ``root``) that cover source file ``path``."""
+    """The test files (relative, existing in ``root``) that cover source file ``path``,
+    in the map's order (most direct first: with ``pytest -x`` a kill comes early)."""
     for pattern, test_globs in TEST_MAP:
         if fnmatch.fnmatch(path, pattern):
-            found = set()
+            found: list[str] = []
             for g in test_globs:
-                found.update(p.relative_to(root).as_posix() for p in root.glob(g))
-            return sorted(found)
+                found += [p.relative_to(root).as_posix() for p in sorted(root.glob(g))]
+            return list(dict.fromkeys(found))
     return []
 
 

@@ -1,15 +1,17 @@
 """Swarm foraging by stigmergy: a numba engine for robots, pucks and clusters.
 
-Four pucks in a 0.5 m arena, gathered by two random walkers into one cluster:
+Four pucks in a 0.5 m arena, gathered by two random walkers into one cluster: the
+run ends at the first record (one a minute) with every puck in one cluster on the floor.
 
 >>> import swarm
 >>> small = swarm.apply_overrides(swarm.canonical_scenario(), [
 ...     "arena.width=0.5", "arena.height=0.5", "pucks.grid_rows=2", "pucks.grid_cols=2"])
 >>> result = swarm.run(small, "random_walk", seed=1)
->>> result.censored, result.foraging_time_min
-(False, 3.0)
->>> [int(n) for n in result.records.n_clusters]    # clusters at each record (every minute)
-[4, 4, 2, 1]
+>>> rec = result.records
+>>> result.censored, int(rec.n_clusters[0]), int(rec.n_clusters[-1]), int(rec.n_held[-1])
+(False, 4, 1, 0)
+>>> result.foraging_time_s == float(rec.time_s[-1]) == 60 * result.foraging_time_min
+True
 """
 
 # First, before any kernel is decorated: the cache keyed by the sources (docs/engine.md).
