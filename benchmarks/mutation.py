@@ -213,7 +213,6 @@ def generated_mutants(path: str, root: Path = REPO) -> list[Mutant]:
     tree = ast.parse(source)
     lines = source.splitlines(keepends=True)
     starts = _offsets(source)
-    reference = ast.dump(tree)
     mutants = []
     for node in _candidates(tree):
         for j, (op, new) in enumerate(_variants(node)):
@@ -227,11 +226,14 @@ def generated_mutants(path: str, root: Path = REPO) -> list[Mutant]:
                                                   and not text.startswith("-"))
             m = Mutant(f"{path}:{l0}:{c0}+{end - start}:{op}:{j}", path, start, before,
                        text if bare else f"({text})", op, l0)
+            # a real change (the node's tree differs) that parses on its own; in its
+            # place a parenthesised expression or a whole statement is always valid
+            mode = "exec" if isinstance(node, ast.stmt) else "eval"
             try:
-                changed = ast.dump(ast.parse(m.apply(source))) != reference
+                parsed = ast.parse(m.after, mode=mode)
             except SyntaxError:
-                changed = False
-            if changed:
+                continue
+            if ast.dump(parsed.body[0] if mode == "exec" else parsed.body) != ast.dump(node):
                 mutants.append(m)
     return mutants
 
