@@ -383,8 +383,11 @@ def load_results(path: Path) -> list[dict]:
     return rows
 
 
-def _done_keys(rows: Iterable[dict]) -> set[tuple[str, str]]:
-    return {(r["id"], r["file_sha"]) for r in rows if r.get("status") != "error"}
+def _done_keys(rows: Iterable[dict], retry_survivors: bool = False) -> set[tuple[str, str]]:
+    """(id, file sha) of the mutants not to run again: errors always run again, and
+    survivors too with ``retry_survivors`` (after tests were added)."""
+    again = ("error", "survived") if retry_survivors else ("error",)
+    return {(r["id"], r["file_sha"]) for r in rows if r.get("status") not in again}
 
 
 def select(args: argparse.Namespace, root: Path = REPO) -> list[Mutant]:
@@ -454,6 +457,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workdir", type=Path, help="where the private copy goes (default: tmp)")
     ap.add_argument("--no-baseline", action="store_true",
                     help="skip checking that the selected tests pass unmutated")
+    ap.add_argument("--retry-survivors", action="store_true",
+                    help="run the survivors of --out again (e.g. after adding tests)")
     ap.add_argument("--list", action="store_true", help="print the mutants, run nothing")
     ap.add_argument("--summary", action="store_true",
                     help="collate --out into benchmarks/results/mutation.json and print it")
@@ -472,7 +477,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{m.id}\t{m.before!r} -> {m.after!r}")
         print(f"{len(mutants)} mutants", file=sys.stderr)
         return 0
-    done = _done_keys(load_results(args.out))
+    done = _done_keys(load_results(args.out), args.retry_survivors)
     base = Path(tempfile.mkdtemp(prefix="swarm-mutation-", dir=args.workdir))
     try:
         work = make_work_tree(base / "tree")
