@@ -213,7 +213,6 @@ def generated_mutants(path: str, root: Path = REPO) -> list[Mutant]:
     tree = ast.parse(source)
     lines = source.splitlines(keepends=True)
     starts = _offsets(source)
-    reference = ast.dump(tree)
     mutants = []
     for node in _candidates(tree):
         for j, (op, new) in enumerate(_variants(node)):
@@ -227,11 +226,14 @@ def generated_mutants(path: str, root: Path = REPO) -> list[Mutant]:
                                                   and not text.startswith("-"))
             m = Mutant(f"{path}:{l0}:{c0}+{end - start}:{op}:{j}", path, start, before,
                        text if bare else f"({text})", op, l0)
+            # a real change (the node's tree differs) that parses on its own; in its
+            # place a parenthesised expression or a whole statement is always valid
+            mode = "exec" if isinstance(node, ast.stmt) else "eval"
             try:
-                changed = ast.dump(ast.parse(m.apply(source))) != reference
+                parsed = ast.parse(m.after, mode=mode)
             except SyntaxError:
-                changed = False
-            if changed:
+                continue
+            if ast.dump(parsed.body[0] if mode == "exec" else parsed.body) != ast.dump(node):
                 mutants.append(m)
     return mutants
 
@@ -276,7 +278,7 @@ TEST_MAP: tuple[tuple[str, tuple[str, ...]], ...] = (
                        "tests/swarm/test_grip.py", "tests/swarm/test_faults.py",
                        "tests/swarm/test_determinism.py",
                        "tests/benchmarks/test_numpy_baseline.py")),
-    ("swarm/replicates.py", ("tests/swarm/test_replicates.py", "tests/swarm/test_resume*.py",
+    ("swarm/replicates.py", ("tests/swarm/test_resume*.py", "tests/swarm/test_replicates.py",
                              "tests/studies/test_studies.py")),
     ("swarm/*.py", ("tests/swarm/test_*.py",)),
     ("controllers/*.py", ("tests/controllers/test_*.py",)),
@@ -291,13 +293,14 @@ TEST_MAP: tuple[tuple[str, tuple[str, ...]], ...] = (
 
 
 def tests_for(path: str, root: Path = REPO) -> list[str]:
-    """The test files (relative, existing in ``root``) that cover source file ``path``."""
+    """The test files (relative, existing in ``root``) that cover source file ``path``,
+    in the map's order (most direct first: with ``pytest -x`` a kill comes early)."""
     for pattern, test_globs in TEST_MAP:
         if fnmatch.fnmatch(path, pattern):
-            found = set()
+            found: list[str] = []
             for g in test_globs:
-                found.update(p.relative_to(root).as_posix() for p in root.glob(g))
-            return sorted(found)
+                found += [p.relative_to(root).as_posix() for p in sorted(root.glob(g))]
+            return list(dict.fromkeys(found))
     return []
 
 
@@ -380,8 +383,11 @@ def load_results(path: Path) -> list[dict]:
     return rows
 
 
-def _done_keys(rows: Iterable[dict]) -> set[tuple[str, str]]:
-    return {(r["id"], r["file_sha"]) for r in rows if r.get("status") != "error"}
+def _done_keys(rows: Iterable[dict], retry_survivors: bool = False) -> set[tuple[str, str]]:
+    """(id, file sha) of the mutants not to run again: errors always run again, and
+    survivors too with ``retry_survivors`` (after tests were added)."""
+    again = ("error", "survived") if retry_survivors else ("error",)
+    return {(r["id"], r["file_sha"]) for r in rows if r.get("status") not in again}
 
 
 def select(args: argparse.Namespace, root: Path = REPO) -> list[Mutant]:
@@ -451,6 +457,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workdir", type=Path, help="where the private copy goes (default: tmp)")
     ap.add_argument("--no-baseline", action="store_true",
                     help="skip checking that the selected tests pass unmutated")
+    ap.add_argument("--retry-survivors", action="store_true",
+                    help="run the survivors of --out again (e.g. after adding tests)")
     ap.add_argument("--list", action="store_true", help="print the mutants, run nothing")
     ap.add_argument("--summary", action="store_true",
                     help="collate --out into benchmarks/results/mutation.json and print it")
@@ -469,7 +477,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{m.id}\t{m.before!r} -> {m.after!r}")
         print(f"{len(mutants)} mutants", file=sys.stderr)
         return 0
-    done = _done_keys(load_results(args.out))
+    done = _done_keys(load_results(args.out), args.retry_survivors)
     base = Path(tempfile.mkdtemp(prefix="swarm-mutation-", dir=args.workdir))
     try:
         work = make_work_tree(base / "tree")
