@@ -124,8 +124,8 @@ class Time(_Section):
     dt: float = Field(0.1, gt=0, le=1.0, description="s, step [default]")
     limit_s: float = Field(8 * 3600.0, gt=0, le=MAX_LIMIT_S,
                            description="s, a run past it is censored [default]")
-    record_every_s: float = Field(60.0, gt=0, le=MAX_LIMIT_S,
-                                  description="s, record interval [seed]")
+    record_every_s: float = Field(60.0, gt=0, description="s, record interval [seed]; "
+                                  "longer than limit_s: only the start and the end")
 
     @model_validator(mode="after")
     def _intervals(self) -> Time:
