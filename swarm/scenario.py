@@ -131,7 +131,7 @@ class Time(_Section):
     def _intervals(self) -> Time:
         if self.record_every_s < self.dt:
             raise ValueError(f"record_every_s: {self.record_every_s} s is shorter than one "
-                             f"step (time.dt = {self.dt} s); valid: [{self.dt}, {self.limit_s}]")
+                             f"step (time.dt = {self.dt} s); valid: >= {self.dt} s")
         steps = self.limit_s / self.dt
         if steps > MAX_STEPS:
             raise ValueError(f"limit_s / dt: {self.limit_s} s / {self.dt} s = {steps:.3g} steps "
