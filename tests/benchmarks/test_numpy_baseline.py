@@ -114,7 +114,9 @@ def hand_world(**extra: object) -> swarm.Scenario:
     ahead of it to put the first one down on, and a third robot heading into a wall."""
     x0, y0 = 0.5, 0.75
     robots = [[x0, y0, 0.0], [x0 + 0.25, y0, math.pi], [1.5 - 0.05, 0.3, 0.0]]
-    pucks = [[x0 + OFFSET, y0], [x0 + OFFSET + 0.02, y0 + 0.005], [0.2, 0.2], [1.2, 1.2]]
+    # the second puck just clear of the first (scenarios refuse overlapping pucks), near
+    # enough that the first, put down a step ahead, stacks on it
+    pucks = [[x0 + OFFSET, y0], [x0 + OFFSET + 0.03, y0 + 0.005], [0.2, 0.2], [1.2, 1.2]]
     data = {"robots": {"count": 3, "start_poses": robots},
             "pucks": {"layout": "custom", "positions": pucks}}
     data.update(extra)
