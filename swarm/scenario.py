@@ -124,14 +124,14 @@ class Time(_Section):
     dt: float = Field(0.1, gt=0, le=1.0, description="s, step [default]")
     limit_s: float = Field(8 * 3600.0, gt=0, le=MAX_LIMIT_S,
                            description="s, a run past it is censored [default]")
-    record_every_s: float = Field(60.0, gt=0, le=MAX_LIMIT_S,
-                                  description="s, record interval [seed]")
+    record_every_s: float = Field(60.0, gt=0, description="s, record interval [seed]; "
+                                  "longer than limit_s: only the start and the end")
 
     @model_validator(mode="after")
     def _intervals(self) -> Time:
         if self.record_every_s < self.dt:
             raise ValueError(f"record_every_s: {self.record_every_s} s is shorter than one "
-                             f"step (time.dt = {self.dt} s); valid: [{self.dt}, {self.limit_s}]")
+                             f"step (time.dt = {self.dt} s); valid: >= {self.dt} s")
         steps = self.limit_s / self.dt
         if steps > MAX_STEPS:
             raise ValueError(f"limit_s / dt: {self.limit_s} s / {self.dt} s = {steps:.3g} steps "

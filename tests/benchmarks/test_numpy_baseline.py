@@ -117,8 +117,10 @@ def hand_world(**extra: object) -> swarm.Scenario:
     with a puck in its mouth (to put down against the wall: refused)."""
     x0, y0 = 0.5, 0.75
     robots = [[x0, y0, 0.0], [x0 + 0.25, y0, math.pi], [1.5 - 0.07, 0.3, 0.0]]
-    pucks = [[x0 + OFFSET + 0.002, y0], [x0 + OFFSET + 0.02, y0 + 0.005], [0.2, 0.2], [1.2, 1.2],
-             [1.5 - 0.07 + OFFSET + 0.002, 0.3]]
+    # the second puck just clear of the first (scenarios refuse overlapping pucks), near
+    # enough that the first, put down a step ahead, stacks on it
+    pucks = [[x0 + OFFSET + 0.002, y0], [x0 + OFFSET + 0.032, y0 + 0.005], [0.2, 0.2],
+             [1.2, 1.2], [1.5 - 0.07 + OFFSET + 0.002, 0.3]]
     data = {"robots": {"count": 3, "start_poses": robots},
             "pucks": {"layout": "custom", "positions": pucks}}
     data.update(extra)
