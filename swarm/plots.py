@@ -19,6 +19,9 @@ from typing import Any
 
 import numpy as np
 
+#: A log time axis is used when completed times span more than this factor.
+LOG_TIME_SPAN = 10.0
+
 _COLOURS = ("#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d",
             "#666666")
 
@@ -106,23 +109,24 @@ def plot_clusters_over_time(ts: dict[str, np.ndarray], groups: Sequence[str],
     axes[0].set_ylabel("number of clusters (log scale)")
     axes[1].set_ylabel("size of the largest cluster (pucks)")
     axes[0].set_yscale("log")
-    for ax in axes:
+    # the curves fall to the right on the left panel and rise to the right on the right one
+    for ax, where in zip(axes, ("upper right", "upper left"), strict=True):
         ax.set_xscale("log")
         ax.set_xlabel("time (min, log scale)")
         ax.grid(alpha=0.3, which="major")
-        _plain_log_ticks(ax.xaxis)
+        _plain_log_ticks(ax.xaxis, subs=(1.0, 3.0))   # 1, 3, 10, 30, ...: labels never touch
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8, loc="best", framealpha=0.85)
+            ax.legend(fontsize=8, loc=where, framealpha=0.85)
     _plain_log_ticks(axes[0].yaxis)
     fig.suptitle(title or "Clusters over time (median of the runs, band = IQR)")
     return _save(fig, path)
 
 
-def _plain_log_ticks(axis: Any) -> None:
-    """Ticks at 1, 2, 5 x 10^k labelled as plain numbers (0.5, 10, 2000), none in between."""
+def _plain_log_ticks(axis: Any, subs: tuple[float, ...] = (1.0, 2.0, 5.0)) -> None:
+    """Ticks at ``subs`` x 10^k labelled as plain numbers (0.5, 10, 2000), none in between."""
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
 
-    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_locator(LogLocator(base=10, subs=subs))
     axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
     axis.set_minor_locator(NullLocator())
     axis.set_minor_formatter(NullFormatter())
@@ -160,9 +164,16 @@ def plot_time_distribution(results: dict[str, np.ndarray], groups: Sequence[str]
                 va="bottom", ha="right", fontsize=7, color="grey")
     ax.set_xticks(range(len(groups)))
     ax.set_xticklabels(groups, rotation=20, ha="right")
-    ax.set_ylabel("foraging time (min)")
+    done_all = results["foraging_time_min"][ok & ~results["censored"].astype(bool)]
+    done_all = done_all[np.isfinite(done_all) & (done_all > 0)]
+    if done_all.size and done_all.max() > LOG_TIME_SPAN * done_all.min():
+        ax.set_yscale("log")   # fast and slow groups both readable
+        _plain_log_ticks(ax.yaxis, subs=(1.0, 3.0))
+        ax.set_ylabel("foraging time (min, log scale)")
+    else:
+        ax.set_ylim(bottom=0)
+        ax.set_ylabel("foraging time (min)")
     ax.set_xlabel(xlabel)
-    ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3, axis="y")
     ax.set_title(title or "Time to a single cluster")
     return _save(fig, path)
