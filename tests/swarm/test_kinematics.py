@@ -29,6 +29,7 @@ def test_straight_motion_for_zero_angular_velocity():
     assert np.allclose(xy[0], [0.2 + 0.2 * c, 0.3 + 0.2 * s])
 
 
+@settings(deadline=None)   # the first example compiles the kernel
 @given(st.floats(-1.0, 1.0),
        st.one_of(st.just(0.0), st.floats(1e-3, 3.0), st.floats(-3.0, -1e-3)),
        st.floats(-math.pi, math.pi))
@@ -93,6 +94,7 @@ def test_kanayama_hand_computed_case_heading_north():
         assert math.isclose(w, 1.036, rel_tol=1e-12)
 
 
+@settings(deadline=None)
 @given(st.floats(-100.0, 100.0))
 def test_wrap_angle_range_and_equivalence(a):
     w = wrap_angle(a)
