@@ -5,7 +5,7 @@
 Two measures, both medians over the same seeds, after one warm-up run
 (compilation or cache load excluded):
 
-- ``full runs``: ``swarm.run`` of the canonical task (SPEC §1) up to
+- ``full runs``: ``swarm.run`` of the canonical task (docs/models.md §0) up to
   ``--limit-s``; a run's rate is n_steps * n_robots / its CPU time
   (``time.process_time``). A run that gathers the pucks early ends early, so
   its fixed costs (building the world, records) weigh more per step.

@@ -437,7 +437,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         report["heavy_note"] = note
     report["controllers"] = names
     # series: (label, controller, scenario overrides). The heaviest controller is measured
-    # twice: with SPEC's whole-arena detectors and with the optional finite range.
+    # twice: with the chapter's whole-arena detectors and with the optional finite range.
     series = [(name, name, []) for name in names]
     if not args.controllers and len(names) > 1:
         series.append((f"{names[-1]} (range {RANGED_M:g} m)", names[-1],

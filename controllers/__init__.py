@@ -1,4 +1,4 @@
-"""Foraging and navigation controllers (SPEC §2), found by name.
+"""Foraging and navigation controllers (docs/models.md), found by name.
 
 >>> from controllers import registry
 >>> registry.get("random_walk").name

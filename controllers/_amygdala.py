@@ -1,4 +1,4 @@
-"""The artificial amygdala: frustration dynamics and thresholds (SPEC §2.4-2.5).
+"""The artificial amygdala: frustration dynamics and thresholds (docs/models.md §4-5).
 
 One first-order model of a frustration level gamma in [0, 1] driven by a
 stimulation s in [0, 1] [default; seed: "a frustration signal ... rises ...
@@ -84,7 +84,7 @@ def nav_stimulation(n_ir, blocked, progress, w_obstacle, w_blocked, w_progress):
 
 @njit(cache=True, _nrt=False)
 def goal_gain(gamma, low, mid, high):
-    """Multiplier of the goal-following antibodies' stimulation (SPEC §2.4)."""
+    """Multiplier of the goal-following antibodies' stimulation (docs/models.md §4)."""
     if gamma < low:
         return 1.0
     if gamma < mid:
@@ -96,7 +96,7 @@ def goal_gain(gamma, low, mid, high):
 
 @njit(cache=True, _nrt=False)
 def advise(gamma_pick, cluster_ahead, large_cluster, high):
-    """The emotional advisor on put-down (SPEC §2.5), for a robot carrying a puck
+    """The emotional advisor on put-down (docs/models.md §5), for a robot carrying a puck
     with a puck ahead: put down at a large cluster (>= large_cluster pucks near
     the puck ahead) or once frustration reaches ``high``; keep it otherwise."""
     if cluster_ahead >= large_cluster or gamma_pick >= high:

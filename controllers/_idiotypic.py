@@ -1,4 +1,6 @@
-"""The idiotypic immune network core (SPEC §2.3; lit: Farmer 1986, Ishiguro 1995, Watanabe 1999).
+"""The idiotypic immune network core (docs/models.md §3).
+
+[lit: Farmer 1986, Ishiguro 1995, Watanabe 1999]
 
 One network of ``n`` antibodies against an antigen of ``n_ag`` epitope entries
 lives in a robot's memory row, at offsets given by a ``NetLayout``:
@@ -30,7 +32,7 @@ contiguous entries that the compiler unrolls and vectorises. Every sum still
 runs over j (or k) in ascending order, as a row-by-row loop would, so the
 results do not depend on the layout.
 
-The dynamics (SPEC §2.3, Farmer's equation as used by Ishiguro et al.)::
+The dynamics (docs/models.md §3, Farmer's equation as used by Ishiguro et al.)::
 
     dA_i/dt = (alpha sum_j m_ji a_j - alpha sum_k m_ik a_k + beta gain_i m_i - k) a_i
 

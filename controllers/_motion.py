@@ -49,7 +49,7 @@ PHASE_CRUISE = 0.0
 PHASE_BACKOFF = 1.0
 PHASE_TURN = 2.0
 
-#: Angle between neighbouring sector centres (rad), 36 deg (SPEC §1); a layout constant.
+#: Angle between neighbouring sector centres (rad), 36 deg (docs/models.md §0); a layout constant.
 SECTOR_STEP = SECTOR_CENTRES[1] - SECTOR_CENTRES[2]
 
 
@@ -169,7 +169,7 @@ def should_put_down(obs):
 
 @njit(cache=True, _nrt=False)
 def drop_back_off(memory, theta, dt, u_angle, u_sign, backoff_s, turn_min, turn_max):
-    """Rule 'put down, back off, turn by a random angle' (SPEC §2.1), shared by
+    """Rule 'put down, back off, turn by a random angle' (docs/models.md §1), shared by
     every controller: reverse for ``backoff_s`` then turn by an angle uniform in
     [turn_min, turn_max] rad to a random side (draws u_angle, u_sign)."""
     s = 1.0 if u_sign < 0.5 else -1.0
@@ -225,7 +225,7 @@ def sector_of_min_nonzero(obs, first):
 @njit(cache=True, _nrt=False)
 def sector_centre(s, sector_step):
     """Centre bearing (rad, relative to the heading) of sector s (0 = S1, leftmost):
-    +2, +1, 0, -1, -2 sector steps (SPEC §1: 36 deg)."""
+    +2, +1, 0, -1, -2 sector steps (docs/models.md §0: 36 deg)."""
     return (2 - s) * sector_step
 
 

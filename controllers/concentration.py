@@ -1,7 +1,7 @@
-"""concentration: random_walk's rules plus steering by the puck-concentration detectors (SPEC §2.2).
+"""concentration: random_walk's rules plus steering by the detectors (docs/models.md §2).
 
 Rules, highest priority first [seed: Tsankova et al. 2005, as quoted in the
-chapter; SPEC §2.2]:
+chapter; docs/models.md §2]:
 
 1. an obstacle in a sector -> turn away by a random angle (as random_walk);
 2. empty gripper and a puck in it -> scoop (``GRIP_PICK`` whenever empty; the
@@ -177,7 +177,8 @@ def decide(obs, memory, params, seed, robot, step, out):
 
 CONTROLLER = Controller(
     name="concentration",
-    description="random_walk's rules plus steering to min/max puck concentration (SPEC 2.2)",
+    description="random_walk's rules plus steering to min/max puck concentration "
+                "(docs/models.md §2)",
     Params=Params,
     init_memory=init_memory,
     decide=decide,

@@ -1,4 +1,4 @@
-"""immune: an idiotypic immune network chooses the behaviour (SPEC §2.3).
+"""immune: an idiotypic immune network chooses the behaviour (docs/models.md §3).
 
 Two networks, both run by the one core in ``controllers._idiotypic``
 [seed: Tsankova et al. 2007 used two networks; lit: Ishiguro 1995, Watanabe
@@ -10,7 +10,7 @@ Two networks, both run by the one core in ``controllers._idiotypic``
 - g[5:10]  goal epitope: one-hot of the goal sector -- in foraging the sector of
   C_max when holding, of the minimum non-zero C_i when empty [seed: the
   "0 0 0 1 0" / "1 0 0 0 0" example]; in navigation the sector holding the
-  goal bearing (SPEC §3); all zero when there is no goal;
+  goal bearing (docs/models.md §6); all zero when there is no goal;
 - g[10]    "clear": no IR bit set;
 - g[11]    "boxed": S2, S3 and S4 all set, or the last move was clipped with
   an obstacle ahead.
@@ -54,7 +54,7 @@ short of it; see docs/models.md).
 ahead, holding and a puck ahead -- the "two pucks" threshold [seed] --, no
 puck ahead); antibodies pick up, put down, ignore, each matching its own
 epitope and suppressing the other two (``p_suppress``). Put-down triggers the
-shared manoeuvre: back off, turn by a random angle (SPEC §2.1 rule 3); no
+shared manoeuvre: back off, turn by a random angle (docs/models.md §1 rule 3); no
 pick-up during it.
 """
 
@@ -115,7 +115,7 @@ class Params(NamedTuple):
     #                                    [default, revised]
     goal_reach_m: float = 0.05         # m from the pucks' centroid at which the robot stops
     #                                    re-aiming at it and keeps its heading [default]
-    # navigator network (Farmer dynamics, SPEC 2.3)
+    # navigator network (Farmer dynamics, docs/models.md §3)
     alpha: float = 20.0                # 1/s, network stimulation/suppression rate [default]
     beta: float = 60.0                 # 1/s, antigen stimulation rate [default]
     decay: float = 40.0                # 1/s, k_i, the same for every antibody [default]
@@ -132,7 +132,7 @@ class Params(NamedTuple):
     p_decay: float = 120.0             # 1/s [default]
     p_suppress: float = 1.5            # m_ij between any two of its antibodies [default]
     p_floor: float = 0.0               # A_lo of the pick-up network [default]
-    # put-down manoeuvre (SPEC 2.1 rule 3)
+    # put-down manoeuvre (docs/models.md §1 rule 3)
     drop_backoff_s: float = 1.0        # s of reversing after a put-down [default]
     drop_turn_min_deg: float = 90.0    # deg, random turn after backing off [default]
     drop_turn_max_deg: float = 180.0   # deg [default]
@@ -320,7 +320,7 @@ def init_memory(params: NamedTuple, n_robots: int, n_memory: int = N_MEMORY) -> 
 
 @njit(cache=True, _nrt=False)
 def goal_sense(obs, memory, params, step):
-    """Goal sector (0..4, or -1) and bearing of this step into memory (SPEC 2.3, §3).
+    """Goal sector (0..4, or -1) and bearing of this step into memory (docs/models.md §3, §6).
 
     Foraging: every ``steer_period_s`` (and after a put-down) the detectors choose
     a sector. With ``steer_to_pucks`` the goal is the centroid of that sector's
@@ -501,7 +501,7 @@ def decide(obs, memory, params, seed, robot, step, out):
 
 CONTROLLER = Controller(
     name="immune",
-    description="idiotypic immune networks for navigation and pick-up/put-down (SPEC 2.3)",
+    description="idiotypic immune networks for navigation and pick-up/put-down (docs/models.md §3)",
     Params=Params,
     init_memory=init_memory,
     decide=decide,

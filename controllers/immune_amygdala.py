@@ -1,4 +1,4 @@
-"""immune_amygdala: the immune navigator under an artificial amygdala (SPEC §2.4).
+"""immune_amygdala: the immune navigator under an artificial amygdala (docs/models.md §4).
 
 Everything of ``immune`` (both networks, the put-down manoeuvre), plus a
 frustration level gamma_nav in [0, 1] (``controllers._amygdala``) updated
@@ -125,7 +125,7 @@ def decide(obs, memory, params, seed, robot, step, out):
 CONTROLLER = Controller(
     name="immune_amygdala",
     description="immune navigator whose goal-following is scaled by amygdala frustration "
-                "(SPEC 2.4)",
+                "(docs/models.md §4)",
     Params=Params,
     init_memory=init_memory,
     decide=decide,

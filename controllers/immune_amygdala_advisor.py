@@ -1,4 +1,4 @@
-"""immune_amygdala_advisor: immune_amygdala plus an emotional advisor on put-down (SPEC §2.5).
+"""immune_amygdala_advisor: immune_amygdala plus an emotional put-down advisor (docs/models.md §5).
 
 A second frustration level gamma_pick (the same model, ``controllers._amygdala``)
 rises while the robot carries a puck and decays once it has none::
@@ -9,7 +9,7 @@ with c = 1 while carrying, else 0 (so it climbs toward 1 while carrying)
 
 When the robot carries a puck and meets a puck ahead, the advisor reads the
 local cluster size ahead (``obs[OBS_CLUSTER_AHEAD]``: floor pucks within one
-cluster gap of the puck ahead, SPEC §2.5 [default]): at a large cluster (at
+cluster gap of the puck ahead, docs/models.md §5 [default]): at a large cluster (at
 least ``large_cluster`` pucks) or once gamma_pick >= ``pick_high`` it lets the
 plain pick-up network put the puck down; at a smaller cluster it makes the
 robot keep it, by presenting the pick-up network the antigen "nothing to do"
@@ -116,7 +116,7 @@ def decide(obs, memory, params, seed, robot, step, out):
 CONTROLLER = Controller(
     name="immune_amygdala_advisor",
     description="immune_amygdala plus an emotional advisor keeping or dropping pucks by "
-                "cluster size (SPEC 2.5)",
+                "cluster size (docs/models.md §5)",
     Params=Params,
     init_memory=init_memory,
     decide=decide,

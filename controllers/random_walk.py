@@ -1,4 +1,4 @@
-"""random_walk: fixed-priority stigmergic rules, no concentration sensing (SPEC §2.1).
+"""random_walk: fixed-priority stigmergic rules, no concentration sensing (docs/models.md §1).
 
 Rules, highest priority first [seed; lit: Beckers et al. 1994; Tsankova &
 Georgieva 2004]:
@@ -117,5 +117,5 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
-    senses=frozenset(),   # no concentration sensing (SPEC §2.1): the detectors are not computed
+    senses=frozenset(),   # no concentration sensing (docs/models.md §1): no detectors computed
 )

@@ -1,4 +1,4 @@
-"""Progressive design through staged evolution of modular (IHU) controllers (SPEC §4).
+"""Progressive design through staged evolution of modular (IHU) controllers (docs/legged.md).
 
 Public names: ``legged.ihu`` (modules, networks), ``legged.stages`` (Stage),
 ``legged.ga`` (ask/tell GA), ``legged.evolve`` (runs with checkpoints),

@@ -20,7 +20,7 @@ from swarm.study import ExecOptions, code_line, execute, read_manifest
 
 __all__ = ["ExecOptions", "code_line", "execute", "read_manifest"]
 
-#: Verdict words of the SPEC §7 claim lines.
+#: Verdict words of the claim lines.
 SUPPORTED = "SUPPORTED"
 NOT_SHOWN = "NOT SHOWN"          # the direction agrees, or not enough evidence either way
 CONTRADICTED = "CONTRADICTED"    # the data show the opposite, significantly

@@ -1,18 +1,18 @@
 """Which of the five controllers gathers the pucks into one cluster fastest?
 
-Question. On the canonical task (SPEC §1: 1.5 m arena, 49 pucks on a 7 × 7
-grid, 2 robots), how long does each controller of SPEC §2 take until every
+Question. On the canonical task (docs/models.md §0: 1.5 m arena, 49 pucks on a 7 × 7
+grid, 2 robots), how long does each controller of docs/models.md take until every
 puck lies in one cluster and none is held?
 
 Time limit. The chapter runs every experiment until the pucks form one cluster;
-a limit exists only to bound a run. SPEC §1's default of 8 simulated hours
+a limit exists only to bound a run. The scenario's default of 8 simulated hours
 censors every random_walk run (it gathers in about a day and a half: median
 34.5 h on tuning seeds, 19 of 20 within 4 days), which would leave method 1
 without a single time to compare. The study therefore runs to
 ``TIME_LIMIT_H`` = 96 simulated hours and also reports, per controller, how
-many runs finished within SPEC's 8 hours.
+many runs finished within the default 8 hours.
 
-Claims checked (SPEC §7):
+Claims checked (docs/studies.md, "Claims"):
 
 1. methods 4 and 5 (immune_amygdala, immune_amygdala_advisor) reach a single
    cluster faster than methods 1–3 [seed];
@@ -54,7 +54,7 @@ STUDY = "compare_controllers"
 METHODS = ("random_walk", "concentration", "immune", "immune_amygdala",
            "immune_amygdala_advisor")
 BASELINE = "random_walk"
-FAST = ("immune_amygdala", "immune_amygdala_advisor")   # SPEC §2 methods 4 and 5
+FAST = ("immune_amygdala", "immune_amygdala_advisor")   # methods 4 and 5
 SLOW = ("random_walk", "concentration", "immune")        # methods 1-3
 TUNING_SEED = 1           # root seed the controllers were tuned on (never reported)
 REPORT_SEED = 2008        # root seed of the reported runs
@@ -63,7 +63,7 @@ PROTOCOL_RUNS = 30        # runs per method in the chapter's protocol [seed]
 TRACED_RUNS = 1           # runs per method whose full records are kept (for snapshots)
 
 TIME_LIMIT_H = 96.0       # h, the study's cut-off: random_walk is rarely censored [default]
-SPEC_LIMIT_H = 8.0        # h, SPEC §1's default time limit, reported alongside
+DEFAULT_LIMIT_H = 8.0     # h, the scenario's default time limit, reported alongside
 
 #: The smoke task: 9 pucks in a 0.6 m arena, 5 simulated minutes.
 SMOKE_OVERRIDES = ("arena.width=0.6", "arena.height=0.6", "pucks.grid_rows=3",
@@ -84,7 +84,7 @@ class Config(BaseModel):
 
 
 def scenario(smoke: bool = False) -> Scenario:
-    """The canonical task (SPEC §1) run to ``TIME_LIMIT_H``, or the tiny smoke task."""
+    """The canonical task (docs/models.md §0) run to ``TIME_LIMIT_H``, or the tiny smoke task."""
     scen = Scenario()
     if smoke:
         return apply_overrides(scen, list(SMOKE_OVERRIDES))
@@ -190,7 +190,7 @@ def summarize(out: str | Path) -> str:
     prow, tests = _common.pairwise_rows(res, groups)
     lines += prow + [""]
 
-    lines += ["## SPEC §7 claims", ""]
+    lines += ["## The chapter's claims", ""]
     pairs = [{"fast": f, "slow": s, **tests[(f, s)]} for f in FAST for s in SLOW
              if (f, s) in tests]
     v, why = _common.faster_verdict(pairs) if len(pairs) == len(FAST) * len(SLOW) else \
@@ -238,18 +238,19 @@ def summarize(out: str | Path) -> str:
 
 
 def within_rows(res: dict, groups: tuple[str, ...], limit_min: float) -> list[str]:
-    """Runs per controller that finished within SPEC's 8 h and within this study's limit."""
-    spec_min = SPEC_LIMIT_H * 60.0
-    lines = [f"Runs that formed one cluster within SPEC §1's default limit ({SPEC_LIMIT_H:.0f} h) "
+    """Runs per controller that finished within the default 8 h and within this study's limit."""
+    default_min = DEFAULT_LIMIT_H * 60.0
+    lines = [f"Runs that formed one cluster within the scenario's default limit "
+             f"({DEFAULT_LIMIT_H:.0f} h) "
              f"and within this study's limit ({limit_min / 60:.0f} h):", "",
-             f"| group | within {SPEC_LIMIT_H:.0f} h | within {limit_min / 60:.0f} h |",
+             f"| group | within {DEFAULT_LIMIT_H:.0f} h | within {limit_min / 60:.0f} h |",
              "|---|---|---|"]
     for g in groups:
         t = [float(x) for x, gg, st in zip(res["foraging_time_min"], res["group"],
                                            res["status"], strict=True)
              if gg == g and st == "ok"]
         done = [x for x in t if np.isfinite(x)]
-        lines.append(f"| {g} | {sum(x <= spec_min for x in done)} of {len(t)} | "
+        lines.append(f"| {g} | {sum(x <= default_min for x in done)} of {len(t)} | "
                      f"{len(done)} of {len(t)} |")
     return lines + [""]
 

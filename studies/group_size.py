@@ -13,7 +13,7 @@ Two geometries, each a panel of the figures:
 - ``canonical``: the canonical 1.5 m task (49 pucks, small robots) with the
   Beckers gripper, to show what the geometry changes.
 
-Claim checked (SPEC §7): with Beckers' rules, time falls from 1 to 3 robots
+Claim checked (docs/studies.md, "Claims"): with Beckers' rules, time falls from 1 to 3 robots
 and rises for 4 and 5 [lit].
 
 Method. ``runs`` independent runs per geometry and group size, every group
@@ -50,7 +50,7 @@ CONTROLLER = "random_walk"       # Beckers' robots: obstacle avoidance + random 
 SIZES = (1, 2, 3, 4, 5, 6)       # robots
 GEOMETRIES = ("beckers1994", "canonical")
 TIME_LIMIT_H = 24.0              # h, the study's cut-off [default]
-CLAIM_SIZES = (1, 2, 3, 4, 5)    # the sizes the SPEC §7 claim speaks about
+CLAIM_SIZES = (1, 2, 3, 4, 5)    # the sizes the claim speaks about
 REPORT_SEED = 1994
 QUICK_RUNS = 8                   # runs per size of the quick start (a few minutes here)
 PROTOCOL_RUNS = 30
@@ -193,7 +193,7 @@ def time_to_fraction(ts: dict, group: str, n_pucks: int, limit_min: float,
 
 
 def verdict(table: dict[int, dict]) -> tuple[str, str]:
-    """The SPEC §7 verdict line for the group-size claim, from the per-size numbers."""
+    """The verdict line for the group-size claim, from the per-size numbers."""
     if any(n not in table for n in CLAIM_SIZES):
         return _common.NOT_SHOWN, "not every size from 1 to 5 robots was run"
     m = {n: table[n]["median"] for n in CLAIM_SIZES}

@@ -1,6 +1,6 @@
 """Does the artificial amygdala help an immune-network robot reach a goal past obstacles?
 
-Question (SPEC §3, the chapter's Fig. 9-11). One robot must reach a goal point
+Question (docs/models.md §6, the chapter's Fig. 9-11). One robot must reach a goal point
 in three environments: scattered obstacles, a wall with a gap, and a U-shaped
 trap facing the start. Compared navigators: ``immune`` and ``immune_amygdala``.
 Per run: reached or not within the time limit, time to the goal, path length
@@ -13,7 +13,7 @@ measures path length and clearance every step; the pose is recorded every
 ``RECORD_EVERY_S`` for the trajectory plots. A run that does not reach the goal is censored at the
 limit: its time ranks above every successful run (Mann–Whitney U), and path
 length and clearance are summarised over successful runs only. Success rates
-are compared with Fisher's exact test. There is no SPEC §7 claim for
+are compared with Fisher's exact test. There is no claim for
 navigation; the summary states which navigator does better where the test is
 significant (alpha = 0.05, Holm over the environments).
 """

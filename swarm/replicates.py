@@ -5,7 +5,7 @@ A study is a list of ``RunTask``s. ``run_replicates`` executes them through
 finished run at once, atomically, to ``runs/<group>/<index>.json`` in the
 study folder. ``assemble`` then reads those files one at a time, in the fixed
 order (group order of the study, then run index), and writes the tidy tables
-of SPEC §6:
+of docs/studies.md:
 
 - ``results.csv``     one row per run
 - ``timeseries.csv``  one row per run and record

@@ -1,4 +1,4 @@
-"""Load a study folder (SPEC §6) into tidy tables.
+"""Load a study folder (docs/studies.md) into tidy tables.
 
 >>> study = load_study("out/compare_controllers")          # doctest: +SKIP
 >>> study.results["foraging_time_min"]                      # doctest: +SKIP

@@ -211,7 +211,7 @@ def fmt(x: float, digits: int = 1) -> str:
     return f"{x:.{digits}f}"
 
 
-# ---- the three clustering phases (SPEC §7, the chapter's Fig. 12) -------------------
+# ---- the three clustering phases (the chapter's Fig. 12) -------------------
 
 class PhaseCriteria(NamedTuple):
     """Thresholds that turn "many small / a few grow fast / a few large compete" into numbers.
@@ -249,7 +249,7 @@ def cluster_phases(sizes: Sequence[Sequence[int]], n_pucks: int,
 
     sizes: for every record, the sizes of its clusters (any order); n_held:
     pucks held at every record (held pucks are in no cluster; the run ends at
-    the first record with one cluster and none held, SPEC §1). A run shows the
+    the first record with one cluster and none held, docs/models.md §0). A run shows the
     three phases when, in order, there are records with no large cluster (I),
     then records with a large cluster among more than ``few`` (II), then
     records with at most ``few`` clusters of which at least two are large

@@ -1,4 +1,4 @@
-"""Cluster labelling in O(pucks): a cell list plus union-find (SPEC §1).
+"""Cluster labelling in O(pucks): a cell list plus union-find (docs/models.md §0).
 
 Two floor pucks are in one cluster when their centres are at most
 ``cluster_dist`` apart (edges at most one puck diameter apart), transitively;

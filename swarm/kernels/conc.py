@@ -1,6 +1,6 @@
-"""Whole-arena puck-concentration detectors: exact counts per sector (SPEC §1).
+"""Whole-arena puck-concentration detectors: exact counts per sector (docs/models.md §0).
 
-Whole-arena detectors (SPEC §1) use one of two exact methods, chosen by the
+Whole-arena detectors (docs/models.md §0) use one of two exact methods, chosen by the
 number of pucks:
 
 - ``concentration_counts``: every floor puck is rotated into the robot frame
@@ -105,7 +105,7 @@ def puck_sector(fx, fy, edges, lookup, tiled):
 @njit(cache=True, _nrt=False)
 def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, sums, out, row):
     """Floor pucks per sector within sqrt(r2) m of (x, y) (r2 = inf: the whole arena,
-    SPEC §1): exact counts into out[row, OBS_CONC:OBS_CONC + 5], their centroids'
+    docs/models.md §0): exact counts into out[row, OBS_CONC:OBS_CONC + 5], their centroids'
     bearings and distances (``write_bearings``) (``sums (5, 2)`` int64 is scratch).
 
     The hot loop is branch-free; the usual case of five sectors that tile the

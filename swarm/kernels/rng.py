@@ -3,7 +3,7 @@
 ``uniform(seed, stream, robot, step, draw)`` hashes its five integer arguments
 with a SplitMix64-style finaliser chain, so a run's randomness does not depend
 on the order in which robots are processed, the number of threads, the driver
-(compiled or Python) or the process that runs it (SPEC §1).
+(compiled or Python) or the process that runs it (docs/models.md §0).
 
 A stateful generator (``np.random.Generator``) was rejected: its stream would
 have to be threaded through every kernel and would tie results to call order.

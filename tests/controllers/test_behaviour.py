@@ -1,4 +1,4 @@
-"""Hand-built situations: each asserts the choice SPEC §2 prescribes."""
+"""Hand-built situations: each asserts the choice docs/models.md prescribes."""
 
 import math
 

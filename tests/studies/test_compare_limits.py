@@ -1,4 +1,4 @@
-"""compare_controllers runs to its own cut-off and reports completion within SPEC's 8 h."""
+"""compare_controllers runs to its own cut-off and reports completion within the default 8 h."""
 
 from __future__ import annotations
 
