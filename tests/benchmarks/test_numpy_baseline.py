@@ -157,7 +157,7 @@ def test_hand_world_exercises_pickup_stacking_drop_and_clipping():
 def test_beckers_release_matches():
     scen = hand_world(gripper={"mode": "beckers", "beckers_threshold": 2})
     go = commands([[MODE_HEADING, 0.0, 0.02, GRIP_KEEP]] * 3)
-    w = drive(scen, 1, [go] * 15)
+    w = drive(scen, 1, [go] * 25)   # 5 cm: far enough for the second puck to enter
     assert w.scratch.events[3] >= 1  # a release happened
 
 
