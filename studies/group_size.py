@@ -292,8 +292,7 @@ def summarize(out: str | Path) -> str:
     for geo, data in cfg["geometries"].items():
         lines += _geometry_section(st, geo, build_scenario(data), sizes)
     lines += [_common.CENSORING_NOTE, "", "Figures: time_vs_group_size.png, "
-              "foraging_times.png, clusters_over_time.png (one panel or curve set per "
-              "geometry)", ""]
+              "foraging_times.png, clusters_over_time_<geometry>.png", ""]
     text = "\n".join(lines)
     (out / "summary.md").write_text(text, encoding="utf-8")
     return text
@@ -343,8 +342,10 @@ def plot(out: str | Path) -> list[Path]:
     limit_s = max(build_scenario(d).time.limit_s for d in cfg["geometries"].values())
     paths.append(plots.plot_time_distribution(st.results, groups, out / "foraging_times.png",
                                               limit_s=limit_s))
-    paths.append(plots.plot_clusters_over_time(st.timeseries, groups,
-                                               out / "clusters_over_time.png"))
+    for geo in geos:    # one figure per geometry: six curves each stay readable
+        paths.append(plots.plot_clusters_over_time(
+            st.timeseries, [group_name(geo, n) for n in sizes],
+            out / f"clusters_over_time_{geo}.png"))
     return paths
 
 
