@@ -180,7 +180,7 @@ def test_every_study_has_a_group_scenario_for_animation(module, tmp_path):
     for group in groups:
         scen = _rerun_matches_run_file(out, module, group, fake_engine.run)
         if module is group_size:
-            assert scen.robots.count == int(group.removeprefix("robots_"))
+            assert scen.robots.count == int(group.rpartition("_robots_")[2])
 
 
 def test_cli_runs_the_real_engine_then_redraws_and_animates(tmp_path, capsys):
