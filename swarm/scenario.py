@@ -151,13 +151,16 @@ class Pucks(_Section):
         None, description="[[x, y], ...] for the custom layout")
     placement_tries: int = Field(10_000, ge=1, le=MAX_PLACEMENT_TRIES,
                                  description="tries per puck (random layout)")
+    allow_overlap: bool = Field(
+        False, description="custom layout: accept pucks closer than one diameter (they start "
+        "on the floor, level 0, as hand-built test worlds need); false refuses them [default]")
 
     @model_validator(mode="after")
     def _layout_fields(self) -> Pucks:
         """A field the chosen layout ignores must keep its default (else it is a mistake)."""
         used = {"grid": {"grid_rows", "grid_cols", "grid_spacing"},
                 "random": {"count", "placement_tries"},
-                "custom": {"positions"}}
+                "custom": {"positions", "allow_overlap"}}
         for name in sorted(set().union(*used.values()) - used[self.layout]):
             if getattr(self, name) != type(self).model_fields[name].default:
                 users = [lay for lay, fields in used.items() if name in fields]
@@ -281,13 +284,14 @@ class Scenario(_Section):
                 i = int(bad[0])
                 raise ValueError(f"pucks: puck {i} at ({x[i]:.4g}, {y[i]:.4g}) lies outside the "
                                  f"arena (centres must be within [{r}, {w - r}] x [{r}, {h - r}])")
-        if self.pucks.layout == "custom" and pts is not None and len(pts) > 1:
+        if self.pucks.layout == "custom" and pts is not None and len(pts) > 1 and \
+                not self.pucks.allow_overlap:
             pair = _overlapping_pair(pts, 2 * r)
             if pair is not None:
                 i, j = pair
                 raise ValueError(f"pucks.positions: pucks {i} and {j} overlap (centres "
                                  f"{math.dist(pts[i], pts[j]):.4g} m apart; they must be at "
-                                 f"least one puck diameter, {2 * r} m, apart)")
+                                 f"least one puck diameter, {2 * r} m, apart; or set pucks.allow_overlap = true)")
         g = self.gripper
         if g.scoop_width is not None and g.scoop_tolerance is not None:
             raise ValueError("gripper: give scoop_width or scoop_tolerance, not both "

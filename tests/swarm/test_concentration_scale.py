@@ -52,7 +52,7 @@ def test_edge_aligned_headings_and_pucks_on_edge_lines(theta):
     pts += [[0.5, 0.5], [1.5, 1.5], [1.0, 1.5], [1.5, 1.0], [0.25, 1.0]]
     data = {"arena": {"width": 2.0, "height": 2.0},
             "robots": {"count": 1, "start_poses": [[x, y, theta]]},
-            "pucks": {"layout": "custom", "positions": pts}}
+            "pucks": {"layout": "custom", "positions": pts, "allow_overlap": True}}
     s = swarm.scenario.build_scenario(data)
     a = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=1000000"]), 1).sense()
     b = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=0"]), 1).sense()

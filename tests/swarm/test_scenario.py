@@ -60,9 +60,11 @@ def test_more_robots_than_fit_are_refused_after_bounded_tries():
 
 
 def test_a_random_layout_that_does_not_fit_is_refused():
-    s = swarm.apply_overrides(swarm.Scenario(), ["pucks.layout='random'", "pucks.count=3000",
-                                                 "pucks.placement_tries=50"])
+    # refused while the scenario is built: 3000 discs cannot fit in the arena
     with pytest.raises(ScenarioError, match=r"pucks\.count: could not place"):
+        s = swarm.apply_overrides(swarm.Scenario(), ["pucks.layout='random'",
+                                                     "pucks.count=3000",
+                                                     "pucks.placement_tries=50"])
         swarm.run(s, "random_walk", seed=1)
 
 

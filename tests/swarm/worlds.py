@@ -11,7 +11,8 @@ def world(robots: list[tuple[float, float, float]], pucks: list[tuple[float, flo
     """A world with robots at fixed poses and pucks at fixed positions."""
     data = {
         "robots": {"count": len(robots), "start_poses": [list(p) for p in robots]},
-        "pucks": {"layout": "custom", "positions": [list(p) for p in pucks]},
+        "pucks": {"layout": "custom", "positions": [list(p) for p in pucks],
+                  "allow_overlap": True},   # hand-built piles and coincident pucks
         "obstacles": list(obstacles),
     }
     for key, value in sections.items():
