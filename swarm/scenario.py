@@ -291,7 +291,8 @@ class Scenario(_Section):
                 i, j = pair
                 raise ValueError(f"pucks.positions: pucks {i} and {j} overlap (centres "
                                  f"{math.dist(pts[i], pts[j]):.4g} m apart; they must be at "
-                                 f"least one puck diameter, {2 * r} m, apart; or set pucks.allow_overlap = true)")
+                                 f"least one puck diameter, {2 * r} m, apart; or set "
+                                 "pucks.allow_overlap = true)")
         g = self.gripper
         if g.scoop_width is not None and g.scoop_tolerance is not None:
             raise ValueError("gripper: give scoop_width or scoop_tolerance, not both "
