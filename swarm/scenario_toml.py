@@ -39,9 +39,10 @@ def _table(model: type[BaseModel], values: dict[str, Any]) -> Any:
     for key, field in model.model_fields.items():
         desc = field.description or ""
         if key in values:
-            table.add(key, values[key])
+            item = tomlkit.item(values[key])    # an Item (a bool read back is a plain bool)
             if desc:
-                table[key].comment(desc)
+                item.comment(desc)
+            table.add(key, item)
         else:
             table.add(tomlkit.comment(f"{key}: not set" + (f" -- {desc}" if desc else "")))
     return table
