@@ -62,30 +62,32 @@ class LeavesGripUnwritten(Good):
             out[CMD_GRIP] = saved   # what the engine put there: not a command
 
 
-class BadMode(Good):
-    mode = 2.0
+class Overwrite(Good):
+    """Good, except that at its bad (robot, step) it writes ``value`` into ``slot``."""
+
+    slot = CMD_MODE
+    value = 2.0
 
     def decide(self, obs, memory, params, seed, robot, step, out):  # noqa: ANN001
         super().decide(obs, memory, params, seed, robot, step, out)
         if self.bad(robot, step):
-            out[CMD_MODE] = self.mode
+            out[self.slot] = self.value
+
+
+class BadMode(Overwrite):
+    slot, value = CMD_MODE, 2.0
 
 
 class HalfMode(BadMode):
-    mode = 0.5
+    value = 0.5
 
 
-class BadGrip(Good):
-    grip = 3.0
-
-    def decide(self, obs, memory, params, seed, robot, step, out):  # noqa: ANN001
-        super().decide(obs, memory, params, seed, robot, step, out)
-        if self.bad(robot, step):
-            out[CMD_GRIP] = self.grip
+class BadGrip(Overwrite):
+    slot, value = CMD_GRIP, 3.0
 
 
 class NegativeGrip(BadGrip):
-    grip = -1.0
+    value = -1.0
 
 
 class NonDeterministic(Good):
