@@ -30,6 +30,7 @@ from controllers.api import (
     check_senses,
     params_to_array,
 )
+from swarm.batch import BatchStepper, batch_advance, is_batch
 from swarm.kernels.clusters import label_clusters
 from swarm.kernels.fixed import check_fixed_point_range
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
@@ -243,8 +244,10 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     total_steps = steps_per(scenario.time.limit_s, wp.dt)
     record_steps = int(wp.record_steps)
     has_pucks = world.pucks.xy.shape[0] > 0
+    batch = is_batch(ctrl)
     loop = compiled_advance(wp, world.robots, world.pucks, world.obst, world.pgrid,
-                            world.rgrid, world.scratch) if ctrl.compiled else None
+                            world.rgrid, world.scratch) if ctrl.compiled and not batch else None
+    stepper = BatchStepper(world) if batch else None
 
     buf = RecordBuffer()
     step = 0
@@ -267,6 +270,8 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
                     f"controller {ctrl.name!r}, robot {robot}, step {at} "
                     f"(t = {at * wp.dt:.1f} s) {FAULT_MESSAGES[FAULT_RAISED]}: "
                     f"{type(exc).__name__}: {exc}") from exc
+        elif stepper is not None:
+            done, raised = batch_advance(ctrl, stepper, step, chunk, memory, cparams)
         else:
             done, raised = python_advance(ctrl.decide, *args)
         step += done
@@ -281,8 +286,9 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
                     f"controller's); check the scenario's values")
             detail = f": {raised!r}" if raised is not None else \
                 f": {world.scratch.cmd[robot].tolist()}"
+            who = f"robot {robot}" if robot >= 0 else "decide_batch (all robots)"
             raise ControllerError(
-                f"controller {ctrl.name!r}, robot {robot}, step {at} (t = {at * wp.dt:.1f} s) "
+                f"controller {ctrl.name!r}, {who}, step {at} (t = {at * wp.dt:.1f} s) "
                 f"{FAULT_MESSAGES[code]}{detail}") from raised
         if world.pgrid.shape[2] != 0:
             world.rebuild_puck_grid()

@@ -81,3 +81,76 @@ def derive_seeds(root_seed: int, n: int) -> list[int]:
         raise ValueError(f"root_seed must be >= 0, got {root_seed}")
     return [int(hash64(root_seed, STREAM_SEED_DERIVE, -1, i, 0) >> np.uint64(1))
             for i in range(n)]
+
+
+# ---- the same draws over arrays, in NumPy (batch controllers) --------------------------
+_MASK64 = (1 << 64) - 1
+
+
+def _mix_int(z: int) -> int:
+    """``_mix`` on a Python int (exact, modulo 2**64)."""
+    z = ((z ^ (z >> 30)) * int(_M1)) & _MASK64
+    z = ((z ^ (z >> 27)) * int(_M2)) & _MASK64
+    return z ^ (z >> 31)
+
+
+def _mix_array(z: np.ndarray) -> np.ndarray:
+    """``_mix`` in place on a uint64 array (NumPy's uint64 products wrap modulo 2**64)."""
+    z ^= z >> _S30
+    z *= _M1
+    z ^= z >> _S27
+    z *= _M2
+    z ^= z >> _S31
+    return z
+
+
+_PREFIX_CACHE: dict[tuple[int, int], np.ndarray] = {}
+_PREFIX_CACHE_SIZE = 16   # (seed, stream) pairs kept: a run uses one or a few
+
+
+def _robot_prefix(seed: int, stream: int, n_robots: int) -> np.ndarray:
+    """The first three rounds of ``hash64`` (seed, stream, robot) for robots -1 .. n-1
+    (entry r + 1): they do not depend on the step, so they are computed once per seed."""
+    key = (seed, stream)
+    cached = _PREFIX_CACHE.get(key)
+    if cached is not None and cached.size >= n_robots + 1:
+        return cached
+    z = _mix_int((seed + int(_GOLDEN)) & _MASK64)
+    z = _mix_int(z ^ ((stream + int(_GOLDEN)) & _MASK64))
+    n = max(n_robots, 2 * (cached.size - 1) if cached is not None else 0)
+    r = np.arange(n + 1, dtype=np.uint64)           # robot + 1 for robots -1 .. n-1
+    r *= _GOLDEN
+    r ^= np.uint64(z)
+    prefix = _mix_array(r)
+    if len(_PREFIX_CACHE) >= _PREFIX_CACHE_SIZE:
+        _PREFIX_CACHE.pop(next(iter(_PREFIX_CACHE)))
+    _PREFIX_CACHE[key] = prefix
+    return prefix
+
+
+def hash64_array(seed: int, stream: int, robot: np.ndarray, step: int,
+                 draw: np.ndarray | int) -> np.ndarray:
+    """``hash64`` of every robot index in ``robot`` (any shape, integers >= -1) at one
+    step, broadcast against ``draw``: element for element the value the compiled
+    ``hash64(seed, stream, robot, step, draw)`` returns (tested)."""
+    robot = np.asarray(robot, dtype=np.int64)
+    draw = np.asarray(draw, dtype=np.int64)
+    shape = np.broadcast_shapes(robot.shape, draw.shape)
+    if robot.ndim == 0:   # 0-d arithmetic would warn on the intended wrap-around
+        robot = robot.reshape(1)
+    r = _robot_prefix(int(seed), int(stream), int(robot.max(initial=-1)) + 1)[robot + 1]
+    r ^= np.uint64((int(step) + 1 + int(_M1)) & _MASK64)
+    r = _mix_array(r)
+    if draw.ndim == 0:
+        d = np.uint64(((int(draw) + 1) * int(_M2)) & _MASK64)
+    else:
+        d = draw.astype(np.uint64) + np.uint64(1)
+        d *= _M2
+    return _mix_array(r ^ d).reshape(shape)
+
+
+def uniform_array(seed: int, stream: int, robot: np.ndarray, step: int,
+                  draw: np.ndarray | int) -> np.ndarray:
+    """``uniform`` over arrays: float64 draws in [0, 1), equal bit for bit to the
+    compiled ``uniform(seed, stream, robot, step, draw)`` of each element."""
+    return (hash64_array(seed, stream, robot, step, draw) >> _S11).astype(np.float64) * _INV_2_53

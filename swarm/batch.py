@@ -1,0 +1,199 @@
+"""Batch Python controllers: one Python call per step for all robots, compiled stages around it.
+
+A batch controller's ``decide_batch(obs, memory, params, seed, step, out)`` reads
+every robot's observation row ``obs (n, OBS_SIZE)`` and writes every command row
+``out (n, CMD_SIZE)`` in place, with NumPy or any array library. The rest of the
+step stays compiled and runs in two calls per step::
+
+    prepare_step(step)    robot grid; sense_all; cmd rows pre-filled (NaN, senses)
+    decide_batch(...)     Python: memory and cmd of every robot
+    finish_step(step)     check_all (first faulting robot and its code); track_all,
+                          move_all, grip_all; then prepare_step(step + 1)
+
+Both calls go through the compiled overload's entry point, bound once per world
+(``BatchStepper``): the dispatcher's type resolution of the world's structs costs
+tens of microseconds per call, the entry point a few. The stages and their order
+are those of ``swarm.step``, so a batch controller and a compiled one that make
+the same decisions give identical runs (``random_walk_numpy``, tested).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numba
+import numpy as np
+from numba import njit
+
+from controllers.api import CMD_SENSE, OPTIONAL_SENSES, Controller
+from swarm.kernels.grip import grip_all
+from swarm.kernels.sense import sense_all
+from swarm.step import (
+    FAULT_RAISED,
+    STATUS_FAULT,
+    STATUS_OK,
+    build_robot_grid,
+    check_command,
+    move_all,
+    track_all,
+)
+
+
+class BatchController:
+    """Base for a controller that decides for every robot at once (NumPy, JAX, ...).
+
+    Subclass it, set ``name``, ``description`` and ``Params``, and implement
+    ``decide_batch(obs, memory, params, seed, step, out)``: ``obs`` (n, OBS_SIZE)
+    read only, ``memory`` (n, n_memory) yours, ``params`` the flat parameter
+    array, ``out`` (n, CMD_SIZE) pre-filled with NaN and ``out[:, CMD_SENSE]``
+    with the declared senses; write every robot's command row in place. Random
+    draws: ``swarm.kernels.rng.uniform_array`` (the engine's counter-based RNG
+    over arrays, equal to the compiled ``rng.uniform``).
+    """
+
+    name: str = "batch"
+    description: str = ""
+    Params: type = NamedTuple("NoParams", [])
+    compiled = False
+    batch = True
+    senses: frozenset = OPTIONAL_SENSES   # optional senses decide_batch reads
+
+    def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
+        return np.zeros((n_robots, 1))
+
+    def validate(self, params: Any) -> None:
+        return None
+
+    def make_params(self, **overrides: Any) -> Any:
+        return Controller.make_params(self, **overrides)  # type: ignore[arg-type]
+
+    def decide_batch(self, obs: np.ndarray, memory: np.ndarray, params: np.ndarray,
+                     seed: int, step: int, out: np.ndarray) -> None:
+        raise NotImplementedError
+
+
+def is_batch(ctrl: Any) -> bool:
+    """Whether ``ctrl`` is a batch controller (it has ``decide_batch`` and says so)."""
+    return bool(getattr(ctrl, "batch", False)) and hasattr(ctrl, "decide_batch")
+
+
+# ---- the compiled stages -------------------------------------------------------------
+
+@njit(cache=True, _nrt=False)
+def check_all(cmd, v_max, omega_max):
+    """(robot, fault code) of the first robot in index order whose command row is
+    invalid (``check_command``), or (-1, 0) when every row is valid."""
+    for i in range(cmd.shape[0]):
+        f = check_command(cmd[i], v_max, omega_max)
+        if f != 0:
+            return i, f
+    return -1, 0
+
+
+@njit(cache=True, _nrt=False)
+def prepare_step(step, wp, robots, pucks, obst, pgrid, rgrid, scratch, mask_ones):
+    """The 'sense' stage of ``step`` for every robot, then every command row pre-filled
+    as ``swarm.step`` does before each ``decide``: NaN, and the declared senses."""
+    cmd = scratch.cmd
+    build_robot_grid(robots, rgrid, mask_ones)
+    sense_all(step, wp, scratch.sector_geom, scratch.sector_edges, scratch.sector_lookup,
+              robots, pucks, obst, pgrid, rgrid, scratch.obs, scratch.ws, scratch.near,
+              scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums, cmd)
+    for i in range(cmd.shape[0]):
+        for k in range(cmd.shape[1]):
+            cmd[i, k] = math.nan
+        cmd[i, CMD_SENSE] = wp.sense_mask
+
+
+@njit(cache=True, _nrt=False)
+def finish_step(step, sense_next, wp, robots, pucks, obst, pgrid, rgrid, scratch, mask_ones):
+    """Check the commands of ``step``, then track, move and grip; 1 when the step was
+    taken, 0 on a fault (``status`` names robot, code and step). With ``sense_next``
+    and nothing to stop for (a fault, a reached goal, a full puck-grid cell), the
+    next step's sense stage follows in the same call."""
+    status = scratch.status
+    cmd = scratch.cmd
+    robot, fault = check_all(cmd, wp.v_max, wp.omega_max)
+    if fault != 0:
+        status[0] = STATUS_FAULT
+        status[1] = robot
+        status[2] = fault
+        status[3] = step
+        return 0
+    track_all(wp, robots, cmd)
+    move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
+    grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
+             scratch.settle)
+    if sense_next and status[0] == STATUS_OK and pgrid.shape[2] == 0:
+        prepare_step(step + 1, wp, robots, pucks, obst, pgrid, rgrid, scratch, mask_ones)
+    return 1
+
+
+def _entry_point(dispatcher: Any, args: tuple) -> Any:
+    """The compiled overload of ``dispatcher`` for ``args``' types, called directly (no
+    per-call type resolution); compiled or loaded from the cache on first use."""
+    return dispatcher.compile(tuple(numba.typeof(a) for a in args))
+
+
+class BatchStepper:
+    """The compiled stages of one world, bound to its arrays: ``prepare(step)`` and
+    ``finish(step, sense_next)`` cost one entry-point call each."""
+
+    def __init__(self, world: Any) -> None:
+        self.world = world
+        self.obs = world.scratch.obs.view()   # what decide_batch gets: read only
+        self.obs.flags.writeable = False
+        self._bound_grid = None
+        self._bind()
+
+    def _bind(self) -> None:
+        w = self.world
+        self._tail = (w.wp, w.robots, w.pucks, w.obst, w.pgrid, w.rgrid, w.scratch, w.mask_ones)
+        self._prepare = _entry_point(prepare_step, (0, *self._tail))
+        self._finish = _entry_point(finish_step, (0, True, *self._tail))
+        self._bound_grid = w.pgrid
+
+    def _current(self) -> tuple:
+        if self.world.pgrid is not self._bound_grid:   # grown: new arrays, same types
+            self._tail = (self._tail[0], self._tail[1], self._tail[2], self._tail[3],
+                          self.world.pgrid, *self._tail[5:])
+            self._bound_grid = self.world.pgrid
+        return self._tail
+
+    def prepare(self, step: int) -> None:
+        self._prepare(step, *self._current())
+
+    def finish(self, step: int, sense_next: bool) -> int:
+        return self._finish(step, sense_next, *self._current())
+
+
+def batch_advance(ctrl: Any, stepper: BatchStepper, step0: int, n_steps: int, memory: np.ndarray,
+                  cparams: np.ndarray) -> tuple[int, BaseException | None]:
+    """Up to ``n_steps`` steps of a batch controller from ``step0``, as
+    ``swarm.step.python_advance`` does for a per-robot one: (steps done, the exception
+    ``decide_batch`` raised or None). Stops after a fault, a reached goal or a full
+    puck-grid cell (``status``; the caller grows the grid and goes on)."""
+    world = stepper.world
+    sc = world.scratch
+    status = sc.status
+    obs, cmd, seed = stepper.obs, sc.cmd, world.seed
+    decide = ctrl.decide_batch
+    done = 0
+    stepper.prepare(step0)
+    for s in range(n_steps):
+        step = step0 + s
+        status[4] = -1
+        status[5] = step
+        try:
+            decide(obs, memory, cparams, seed, step, cmd)
+        except Exception as exc:  # noqa: BLE001 - reported as a fault with its step
+            status[0] = STATUS_FAULT
+            status[1] = -1
+            status[2] = FAULT_RAISED
+            status[3] = step
+            return done, exc
+        done += stepper.finish(step, s + 1 < n_steps)
+        if status[0] != STATUS_OK or world.pgrid.shape[2] != 0:
+            break
+    return done, None
