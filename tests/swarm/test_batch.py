@@ -1,0 +1,138 @@
+"""Batch controllers: the NumPy RNG equals the compiled one, random_walk_numpy's runs equal
+random_walk's, and faults name robot and step."""
+
+from typing import NamedTuple
+
+import numpy as np
+import pytest
+
+import swarm
+from controllers import random_walk
+from controllers.api import CMD_GRIP, CMD_HEADING, CMD_MODE, CMD_SPEED, OBS_THETA
+from controllers.random_walk_numpy import CONTROLLER as RW_NUMPY
+from controllers.random_walk_numpy import wrap_angle
+from swarm.batch import BatchController, check_all
+from swarm.kernels import rng
+from swarm.kernels.kinematics import wrap_angle as wrap_angle_compiled
+from tests.swarm.test_determinism import digest
+
+SHORT = swarm.apply_overrides(swarm.Scenario(), ["time.limit_s=300", "time.record_every_s=10"])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 987654321, 2 ** 63 - 1])
+@pytest.mark.parametrize("stream", [rng.STREAM_START_POSE, random_walk.STREAM, 200])
+def test_uniform_array_equals_the_compiled_draws_element_for_element(seed, stream):
+    robots = np.array([-1, 0, 1, 2, 17, 999])
+    draws = np.arange(6)
+    for step in (0, 1, 49, 123_456_789):
+        got = rng.uniform_array(seed, stream, robots[:, None], step, draws[None, :])
+        want = np.array([[rng.uniform(seed, stream, int(r), step, int(d)) for d in draws]
+                         for r in robots])
+        assert got.shape == (6, 6)
+        assert np.array_equal(got, want)
+        # scalar draw, unsorted robots, and a 0-d robot give the same values
+        assert np.array_equal(rng.uniform_array(seed, stream, robots[::-1], step, 3),
+                              want[::-1, 3])
+        assert rng.uniform_array(seed, stream, 2, step, 4) == want[3, 4]
+
+
+def test_uniform_array_draws_stay_in_the_unit_interval_and_look_uniform():
+    u = rng.uniform_array(5, 200, np.arange(20_000), 3, 0)
+    assert u.min() >= 0.0 and u.max() < 1.0
+    assert abs(u.mean() - 0.5) < 0.01   # sd of the mean 0.002
+    assert np.histogram(u, bins=10, range=(0, 1))[0].min() > 1800
+
+
+def test_wrap_angle_over_arrays_equals_the_compiled_one():
+    a = np.array([0.0, np.pi, -np.pi, 3.5, -3.5, 7.0, -20.0, 2 * np.pi, 1e3, -np.pi - 1e-12])
+    assert np.array_equal(wrap_angle(a), [wrap_angle_compiled(float(x)) for x in a])
+
+
+def test_check_all_returns_the_first_faulting_robot_and_its_code():
+    cmd = np.zeros((4, 5))
+    assert tuple(check_all(cmd, 0.1, 2.0)) == (-1, 0)
+    cmd[2, CMD_GRIP] = 7.0          # robot 2: bad grip
+    cmd[3, CMD_MODE] = 5.0          # robot 3: bad mode, later in index order
+    robot, code = check_all(cmd, 0.1, 2.0)
+    assert (robot, code) == (2, swarm.step.FAULT_GRIP)
+    cmd[1, CMD_SPEED] = 0.2         # robot 1: faster than v_max
+    assert tuple(check_all(cmd, 0.1, 2.0)) == (1, swarm.step.FAULT_SPEED)
+
+
+def _same_run(a, b) -> None:
+    assert digest(a) == digest(b)
+    assert a.n_steps == b.n_steps
+    assert a.events == b.events
+    assert np.array_equal(a.path_length, b.path_length)
+    assert np.array_equal(a.min_clearance, b.min_clearance)
+
+
+@pytest.mark.parametrize("overrides, seed", [
+    ([], 3),                                                    # canonical, 2 robots
+    (["robots.count=12", "time.limit_s=120"], 4),               # crowded: many turns
+    (["gripper.mode=beckers", "robots.count=6", "time.limit_s=200"], 5),   # grip events
+])
+def test_random_walk_numpy_gives_random_walks_runs_bit_for_bit(overrides, seed):
+    s = swarm.apply_overrides(SHORT, overrides)
+    compiled = swarm.run(s, "random_walk", seed=seed)
+    batch = swarm.run(s, RW_NUMPY, seed=seed)
+    assert batch.controller == "random_walk_numpy"
+    _same_run(compiled, batch)
+    # and the runs did something worth comparing: robots moved and pucks were put down
+    assert compiled.path_length.min() > 1.0
+    assert compiled.events != dict.fromkeys(compiled.events, 0)
+
+
+def test_random_walk_numpy_equals_random_walk_at_100_robots():
+    s = swarm.apply_overrides(swarm.constant_density_scenario(100), ["time.limit_s=60"])
+    _same_run(swarm.run(s, "random_walk", seed=8), swarm.run(s, RW_NUMPY, seed=8))
+
+
+class _NoParams(NamedTuple):
+    pass
+
+
+class _Straight(BatchController):
+    """Every robot drives straight; one fault on request."""
+
+    name = "straight_batch"
+    Params = _NoParams
+    senses = frozenset()
+
+    def __init__(self, bad_robot: int = -1, bad_step: int = -1, raise_at: int = -1) -> None:
+        self.bad_robot, self.bad_step, self.raise_at = bad_robot, bad_step, raise_at
+
+    def decide_batch(self, obs, memory, params, seed, step, out):
+        if step == self.raise_at:
+            raise ZeroDivisionError("boom")
+        out[:, CMD_MODE] = 0.0
+        out[:, CMD_HEADING] = obs[:, OBS_THETA]
+        out[:, CMD_SPEED] = 0.05
+        out[:, CMD_GRIP] = 0.0
+        if step == self.bad_step:
+            out[self.bad_robot, CMD_SPEED] = np.nan
+
+
+def test_a_batch_fault_names_the_first_faulting_robot_and_the_step():
+    s = swarm.apply_overrides(SHORT, ["robots.count=4", "time.limit_s=30"])
+    with pytest.raises(swarm.ControllerError,
+                       match=r"'straight_batch', robot 2, step 7 .*non-finite"):
+        swarm.run(s, _Straight(bad_robot=2, bad_step=7), seed=1)
+
+
+def test_an_exception_in_decide_batch_names_the_step():
+    s = swarm.apply_overrides(SHORT, ["time.limit_s=30"])
+    with pytest.raises(swarm.ControllerError,
+                       match=r"'straight_batch', decide_batch \(all robots\), step 4 .*"
+                             r"raised.*ZeroDivisionError") as info:
+        swarm.run(s, _Straight(raise_at=4), seed=1)
+    assert isinstance(info.value.__cause__, ZeroDivisionError)
+
+
+def test_decide_batch_gets_read_only_observations():
+    class Writer(_Straight):
+        def decide_batch(self, obs, memory, params, seed, step, out):
+            obs[0, 0] = 1.0
+
+    with pytest.raises(swarm.ControllerError, match="read-only"):
+        swarm.run(SHORT, Writer(), seed=1)
