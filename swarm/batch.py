@@ -24,9 +24,9 @@ from typing import Any, NamedTuple
 
 import numba
 import numpy as np
-from numba import njit
+from numba import njit, types
 
-from controllers.api import CMD_SENSE, OPTIONAL_SENSES, Controller
+from controllers.api import CMD_SENSE, DECIDE_SIG, OPTIONAL_SENSES, Controller
 from swarm.kernels.grip import grip_all
 from swarm.kernels.sense import sense_all
 from swarm.step import (
@@ -142,8 +142,6 @@ class BatchStepper:
 
     def __init__(self, world: Any) -> None:
         self.world = world
-        self.obs = world.scratch.obs.view()   # what decide_batch gets: read only
-        self.obs.flags.writeable = False
         self._bound_grid = None
         self._bind()
 
@@ -177,7 +175,7 @@ def batch_advance(ctrl: Any, stepper: BatchStepper, step0: int, n_steps: int, me
     world = stepper.world
     sc = world.scratch
     status = sc.status
-    obs, cmd, seed = stepper.obs, sc.cmd, world.seed
+    obs, cmd, seed = sc.obs, sc.cmd, world.seed
     decide = ctrl.decide_batch
     done = 0
     stepper.prepare(step0)
@@ -197,3 +195,53 @@ def batch_advance(ctrl: Any, stepper: BatchStepper, step0: int, n_steps: int, me
         if status[0] != STATUS_OK or world.pgrid.shape[2] != 0:
             break
     return done, None
+
+
+# ---- any controller as a batch controller ----------------------------------------------
+
+ROWS_SIG = types.void(types.FunctionType(DECIDE_SIG), types.float64[:, ::1],
+                      types.float64[:, ::1], types.float64[::1], types.int64, types.int64,
+                      types.float64[:, ::1], types.int64)
+
+
+@njit(ROWS_SIG, cache=True, _nrt=False)
+def decide_rows(decide, obs, memory, params, seed, step, out, skip):
+    """A compiled ``decide`` for every robot in index order but ``skip`` (-1: none)."""
+    for i in range(obs.shape[0]):
+        if i != skip:
+            decide(obs[i], memory[i], params, seed, i, step, out[i])
+
+
+class RowsAsBatch(BatchController):
+    """A per-robot controller (compiled or Python) seen as a batch controller: its
+    ``decide`` for every robot in index order, in one compiled call when it is compiled.
+    ``skip`` names a robot whose row it leaves alone (an environment's learning robot)."""
+
+    def __init__(self, ctrl: Any, skip: int = -1) -> None:
+        self.ctrl = ctrl
+        self.skip = int(skip)
+        self.name = ctrl.name
+        self.description = ctrl.description
+        self.Params = ctrl.Params
+        self.senses = getattr(ctrl, "senses", OPTIONAL_SENSES)
+
+    def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
+        return self.ctrl.init_memory(params, n_robots)
+
+    def validate(self, params: Any) -> None:
+        self.ctrl.validate(params)
+
+    def decide_batch(self, obs: np.ndarray, memory: np.ndarray, params: np.ndarray,
+                     seed: int, step: int, out: np.ndarray) -> None:
+        if getattr(self.ctrl, "compiled", False):
+            decide_rows(self.ctrl.decide, obs, memory, params, seed, step, out, self.skip)
+            return
+        for i in range(obs.shape[0]):
+            if i != self.skip:
+                self.ctrl.decide(obs[i], memory[i], params, seed, i, step, out[i])
+
+
+def as_batch(ctrl: Any, skip: int = -1) -> Any:
+    """``ctrl`` itself when it is a batch controller, else ``RowsAsBatch(ctrl, skip)``
+    (a batch controller's ``skip`` row is restored after its call by the caller)."""
+    return ctrl if is_batch(ctrl) else RowsAsBatch(ctrl, skip)

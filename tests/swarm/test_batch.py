@@ -127,12 +127,3 @@ def test_an_exception_in_decide_batch_names_the_step():
                              r"raised.*ZeroDivisionError") as info:
         swarm.run(s, _Straight(raise_at=4), seed=1)
     assert isinstance(info.value.__cause__, ZeroDivisionError)
-
-
-def test_decide_batch_gets_read_only_observations():
-    class Writer(_Straight):
-        def decide_batch(self, obs, memory, params, seed, step, out):
-            obs[0, 0] = 1.0
-
-    with pytest.raises(swarm.ControllerError, match="read-only"):
-        swarm.run(SHORT, Writer(), seed=1)
