@@ -1,8 +1,7 @@
-"""``ForagingParallelEnv``: the foraging world as a PettingZoo ``ParallelEnv``, one agent per robot."""
+"""``ForagingParallelEnv``: the foraging world as a PettingZoo ``ParallelEnv``, an agent a robot."""
 
 from __future__ import annotations
 
-import functools
 from typing import Any
 
 import numpy as np
@@ -44,13 +43,20 @@ class ForagingParallelEnv(ParallelEnv):
         self._act_space = spaces.Box(alo, ahi, dtype=np.float64)
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019 - one space object per agent, as asked
     def observation_space(self, agent: str) -> spaces.Box:
+        """The one observation space every agent shares (the same object each call)."""
+        self._check_agent(agent)
         return self._obs_space
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019
     def action_space(self, agent: str) -> spaces.Box:
+        """The one action space every agent shares (the same object each call)."""
+        self._check_agent(agent)
         return self._act_space
+
+    def _check_agent(self, agent: str) -> None:
+        if agent not in self._index:
+            raise KeyError(f"agent {agent!r}: not one of robot_0 .. "
+                           f"robot_{len(self.possible_agents) - 1}")
 
     @property
     def sim(self) -> Any:
