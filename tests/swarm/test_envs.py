@@ -175,9 +175,11 @@ def test_terminated_when_the_pucks_form_one_cluster_with_a_reward_for_each_merge
 def test_truncated_at_max_steps():
     env = ForagingParallelEnv(SMALL, max_steps=5)
     env.reset(seed=1)
-    for k in range(5):
+    ends = []
+    for _ in range(5):
         _, _, term, trunc, _ = env.step({a: np.zeros(3) for a in env.agents})
-    assert k == 4 and not any(term.values()) and all(trunc.values()) and env.agents == []
+        ends.append((any(term.values()), all(trunc.values())))
+    assert ends == [(False, False)] * 4 + [(False, True)] and env.agents == []
 
 
 def test_largest_cluster_reward_is_the_change_of_the_largest_cluster():
@@ -222,7 +224,8 @@ def test_towards_largest_pays_the_holder_for_carrying_a_puck_nearer():
             k = held[r]
             still = k >= 0 and sim.world.robots.held[r, 0] == k
             if still and not members[k]:
-                want = np.hypot(*(xy_before[k] - target)) - np.hypot(*(sim.world.pucks.xy[k] - target))
+                now = sim.world.pucks.xy[k]
+                want = np.hypot(*(xy_before[k] - target)) - np.hypot(*(now - target))
                 assert rew[f"robot_{r}"] == pytest.approx(want, abs=1e-12)
                 paid += 1
             elif held_before[r] == 0:
