@@ -16,7 +16,7 @@ reordered product can differ in the last bit and the runs would then part.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -76,109 +76,144 @@ class RandomWalkNumpy(BatchController):
 
     def decide_batch(self, obs: np.ndarray, memory: np.ndarray, params: np.ndarray,
                      seed: int, step: int, out: np.ndarray) -> None:
-        p = rw.P
+        # few, whole-array operations: at a few hundred robots each NumPy call costs
+        # about as much as its arithmetic, so the rare branches work on index arrays
+        c = _constants(params, float(obs[0, OBS_DT]), float(obs[0, OBS_OMEGA_MAX]))
         theta = obs[:, OBS_THETA]
-        dt = float(obs[0, OBS_DT])
-        wander_steps = max(1, round(params[p["wander_period_s"]] / dt))
         phase = memory[:, mo.MEM_PHASE]      # views: writes go to memory
         target = memory[:, mo.MEM_TARGET]
-        # begin: a robot's first step cruises along its heading
         first = np.isnan(target)
-        if np.count_nonzero(first):
+        if np.count_nonzero(first):          # begin: cruise along the current heading
             phase[first] = mo.PHASE_CRUISE
             target[first] = wrap_angle(theta[first])
-            memory[first, _MEM_NEXT] = step + wander_steps
-        ir = obs[:, OBS_IR:OBS_IR + 5]
-        obstacle = np.add.reduce(ir, axis=1) > 0.0   # bits: exact in any order
-        holding = obs[:, OBS_HOLDING]
-        put_down = (obs[:, OBS_GRIP_EVENT] > 0.0) | (
-            (obs[:, OBS_GRIP_MODE] == 0.0) & (holding > 0.0) & (obs[:, OBS_PUCK_AHEAD] > 0.0))
+            memory[first, _MEM_NEXT] = step + c.wander_steps
         cruising = phase == mo.PHASE_CRUISE
-        avoid = ~put_down & obstacle & cruising
-        wander = ~put_down & ~avoid & cruising & (step >= memory[:, _MEM_NEXT])
-        grip = np.where(put_down, GRIP_DROP, GRIP_KEEP)
-        drawn = (put_down | avoid | wander).nonzero()[0]
+        obstacle = np.add.reduce(obs[:, OBS_IR:OBS_IR + 5], axis=1) > 0.0   # bits: exact
+        holding = obs[:, OBS_HOLDING] > 0.0
+        put_down = holding & (obs[:, OBS_PUCK_AHEAD] > 0.0)        # mo.should_put_down
+        put_down &= obs[:, OBS_GRIP_MODE] == 0.0
+        put_down |= obs[:, OBS_GRIP_EVENT] > 0.0
+        free = cruising > put_down                                  # cruising, not putting down
+        event = free & (obstacle | (memory[:, _MEM_NEXT] <= step))  # rule 1 or rule 4
+        event |= put_down
+        drawn = event.nonzero()[0]
         if drawn.size:
-            u = rng.uniform_array(seed, rw.STREAM, drawn[:, None], step, np.arange(5)[None, :])
-            pd, av, wa = put_down[drawn], avoid[drawn], wander[drawn]
-            self._put_down(memory, theta, dt, params, drawn[pd], u[pd])
-            self._avoid(memory, theta, ir, params, drawn[av], u[av])
-            r = drawn[wa]
-            if r.size:   # rule 4: a random heading change every few seconds
-                w = 2.0 * u[wa, 4] - 1.0
-                phase[r] = mo.PHASE_CRUISE
-                target[r] = wrap_angle(target[r] + w * params[p["wander_max_deg"]] * _D2R)
-                memory[r, _MEM_NEXT] = step + wander_steps
-        pick = (grip == GRIP_KEEP) & (holding == 0.0) & (phase == mo.PHASE_CRUISE)
-        grip[pick] = GRIP_PICK   # rule 2 (not while backing away from a puck just put down)
-        self._act(memory, obs, params, out)
+            self._rules(memory, obs, c, seed, step, drawn, put_down[drawn], obstacle[drawn])
+        # rule 2: ready to scoop while cruising with an empty gripper; rule 3 drops
+        grip = np.where(np.greater(phase == mo.PHASE_CRUISE, holding), GRIP_PICK, GRIP_KEEP)
+        grip[put_down] = GRIP_DROP
+        self._act(memory, theta, c, out)
         out[:, CMD_GRIP] = grip
 
     @staticmethod
-    def _put_down(memory: np.ndarray, theta: np.ndarray, dt: float, params: np.ndarray,
-                  r: np.ndarray, u: np.ndarray) -> None:
-        """Rule 3 (and Beckers' release): put down, back off, turn by a random angle."""
-        if not r.size:
-            return
-        p = rw.P
-        lo = params[p["drop_turn_min_deg"]] * _D2R
-        hi = params[p["drop_turn_max_deg"]] * _D2R
-        side = np.where(u[:, 1] < 0.5, 1.0, -1.0)
-        turn = lo + (hi - lo) * u[:, 0]
-        memory[r, mo.MEM_PHASE] = mo.PHASE_BACKOFF
-        memory[r, mo.MEM_LEFT] = max(0, round(params[p["backoff_s"]] / dt))
-        memory[r, mo.MEM_AFTER] = wrap_angle(theta[r] + side * turn)
+    def _rules(memory: np.ndarray, obs: np.ndarray, c: Any, seed: int, step: int,
+               drawn: np.ndarray, put_down: np.ndarray, obstacle: np.ndarray) -> None:
+        """Rules 3, 1 and 4 for the robots ``drawn`` (those that draw random numbers now),
+        in random_walk's priority: put down > turn away > wander."""
+        u = rng.uniform_array(seed, rw.STREAM, drawn[:, None], step, _DRAWS)
+        theta = obs[drawn, OBS_THETA]
+        r = drawn[put_down]
+        if r.size:   # rule 3 (and Beckers' release): put down, back off, random turn
+            k = put_down
+            side = np.where(u[k, 1] < 0.5, 1.0, -1.0)
+            turn = c.drop_lo + (c.drop_hi - c.drop_lo) * u[k, 0]
+            memory[r, mo.MEM_PHASE] = mo.PHASE_BACKOFF
+            memory[r, mo.MEM_LEFT] = c.backoff_steps
+            memory[r, mo.MEM_AFTER] = wrap_angle(theta[k] + side * turn)
+        rest = ~put_down
+        k = rest & obstacle
+        r = drawn[k]
+        if r.size:   # rule 1: turn away by a random angle (mo.turn_away_target)
+            ir = obs[r, OBS_IR:OBS_IR + 5]
+            left = ir[:, 0] + ir[:, 1]
+            right = ir[:, 3] + ir[:, 4]
+            sign = np.where(u[k, 3] < 0.5, 1.0, -1.0)
+            sign[left > right] = -1.0
+            sign[right > left] = 1.0
+            memory[r, mo.MEM_PHASE] = mo.PHASE_TURN
+            memory[r, mo.MEM_TARGET] = wrap_angle(
+                theta[k] + sign * (c.avoid_lo + (c.avoid_hi - c.avoid_lo) * u[k, 2]))
+        k = rest > obstacle
+        r = drawn[k]
+        if r.size:   # rule 4: a random heading change every few seconds
+            w = 2.0 * u[k, 4] - 1.0
+            memory[r, mo.MEM_TARGET] = wrap_angle(memory[r, mo.MEM_TARGET] + w * c.wander_max
+                                                  * _D2R)
+            memory[r, _MEM_NEXT] = step + c.wander_steps
 
     @staticmethod
-    def _avoid(memory: np.ndarray, theta: np.ndarray, ir: np.ndarray, params: np.ndarray,
-               r: np.ndarray, u: np.ndarray) -> None:
-        """Rule 1: turn away from the obstacle by a random angle (``mo.turn_away_target``)."""
-        if not r.size:
-            return
-        p = rw.P
-        lo = params[p["avoid_min_deg"]] * _D2R
-        hi = params[p["avoid_max_deg"]] * _D2R
-        left = ir[r, 0] + ir[r, 1]
-        right = ir[r, 3] + ir[r, 4]
-        sign = np.where(left > right, -1.0,
-                        np.where(right > left, 1.0, np.where(u[:, 3] < 0.5, 1.0, -1.0)))
-        memory[r, mo.MEM_PHASE] = mo.PHASE_TURN
-        memory[r, mo.MEM_TARGET] = wrap_angle(theta[r] + sign * (lo + (hi - lo) * u[:, 2]))
-
-    @staticmethod
-    def _act(memory: np.ndarray, obs: np.ndarray, params: np.ndarray, out: np.ndarray) -> None:
+    def _act(memory: np.ndarray, theta: np.ndarray, c: Any, out: np.ndarray) -> None:
         """``mo.act`` over all robots: the motion part of every command row."""
-        p = rw.P
         phase = memory[:, mo.MEM_PHASE]
         target = memory[:, mo.MEM_TARGET]
-        theta = obs[:, OBS_THETA]
-        backing = phase == mo.PHASE_BACKOFF
-        reversing = np.zeros_like(backing)
-        if np.count_nonzero(backing):
-            left = memory[:, mo.MEM_LEFT]
-            reversing = backing & (left > 0)
-            left[reversing] -= 1.0
-            done = backing & ~reversing            # backed off: turn to the heading chosen
+        out[:, CMD_MODE] = MODE_HEADING
+        out[:, CMD_HEADING] = target                 # rows that turn or reverse: below
+        out[:, CMD_SPEED] = c.cruise_speed
+        back = (phase == mo.PHASE_BACKOFF).nonzero()[0]
+        if back.size:
+            left = memory[back, mo.MEM_LEFT]
+            going = left > 0.0
+            rev = back[going]
+            memory[rev, mo.MEM_LEFT] = left[going] - 1.0
+            done = back[~going]                      # backed off: turn to the heading chosen
             phase[done] = mo.PHASE_TURN
             target[done] = wrap_angle(memory[done, mo.MEM_AFTER])
-        turning = np.zeros_like(backing)
-        turn = phase == mo.PHASE_TURN
-        if np.count_nonzero(turn):
-            err = wrap_angle(target - theta)
-            turning = turn & (np.abs(err) > params[p["turn_tol_deg"]] * _D2R)
-            phase[turn & ~turning] = mo.PHASE_CRUISE
-        velocity = reversing | turning
-        out[:, CMD_MODE] = np.where(velocity, MODE_VELOCITY, MODE_HEADING)
-        out[:, CMD_HEADING] = target                     # CMD_V shares this slot
-        out[:, CMD_SPEED] = params[p["cruise_speed"]]   # CMD_OMEGA shares this slot
-        if np.count_nonzero(reversing):
-            out[reversing, CMD_V] = -params[p["backoff_speed"]]
-            out[reversing, CMD_OMEGA] = 0.0
-        if np.count_nonzero(turning):
-            w_max = obs[turning, OBS_OMEGA_MAX]
-            rate = err[turning] / obs[turning, OBS_DT]
-            out[turning, CMD_V] = 0.0
-            out[turning, CMD_OMEGA] = np.minimum(np.maximum(rate, -w_max), w_max)
+            out[rev, CMD_MODE] = MODE_VELOCITY
+            out[rev, CMD_V] = -c.backoff_speed
+            out[rev, CMD_OMEGA] = 0.0
+        turn = (phase == mo.PHASE_TURN).nonzero()[0]
+        if turn.size:
+            err = wrap_angle(target[turn] - theta[turn])
+            spin = np.abs(err) > c.turn_tol
+            phase[turn[~spin]] = mo.PHASE_CRUISE     # within tolerance: cruise on
+            t = turn[spin]
+            out[turn[~spin], CMD_HEADING] = target[turn[~spin]]
+            out[t, CMD_MODE] = MODE_VELOCITY
+            out[t, CMD_V] = 0.0
+            out[t, CMD_OMEGA] = np.minimum(np.maximum(err[spin] / c.dt, -c.omega_max),
+                                           c.omega_max)
+
+
+_DRAWS = np.arange(5)[None, :]   # random_walk's draws 0-4 at one step
+
+
+class _Constants(NamedTuple):
+    dt: float
+    wander_steps: int
+    backoff_steps: int
+    wander_max: float
+    drop_lo: float
+    drop_hi: float
+    avoid_lo: float
+    avoid_hi: float
+    cruise_speed: float
+    backoff_speed: float
+    turn_tol: float
+    omega_max: float
+
+
+_CACHE: dict = {}
+
+
+def _constants(params: np.ndarray, dt: float, omega_max: float) -> _Constants:
+    """The scalars decide_batch needs, computed as random_walk computes them (cached per
+    parameter values and world)."""
+    key = (params.tobytes(), dt, omega_max)
+    c = _CACHE.get(key)
+    if c is None:
+        p = {name: params[i] for name, i in rw.P.items()}
+        c = _Constants(
+            dt=dt, wander_steps=max(1, round(p["wander_period_s"] / dt)),
+            backoff_steps=max(0, round(p["backoff_s"] / dt)),
+            wander_max=p["wander_max_deg"],
+            drop_lo=p["drop_turn_min_deg"] * _D2R, drop_hi=p["drop_turn_max_deg"] * _D2R,
+            avoid_lo=p["avoid_min_deg"] * _D2R, avoid_hi=p["avoid_max_deg"] * _D2R,
+            cruise_speed=p["cruise_speed"], backoff_speed=p["backoff_speed"],
+            turn_tol=p["turn_tol_deg"] * _D2R, omega_max=omega_max)
+        if len(_CACHE) > 32:
+            _CACHE.clear()
+        _CACHE[key] = c
+    return c
 
 
 CONTROLLER = RandomWalkNumpy()

@@ -135,8 +135,8 @@ def hash64_array(seed: int, stream: int, robot: np.ndarray, step: int,
     ``hash64(seed, stream, robot, step, draw)`` returns (tested)."""
     robot = np.asarray(robot, dtype=np.int64)
     draw = np.asarray(draw, dtype=np.int64)
-    shape = np.broadcast_shapes(robot.shape, draw.shape)
-    if robot.ndim == 0:   # 0-d arithmetic would warn on the intended wrap-around
+    scalar_robot = robot.ndim == 0
+    if scalar_robot:   # 0-d arithmetic would warn on the intended wrap-around
         robot = robot.reshape(1)
     r = _robot_prefix(int(seed), int(stream), int(robot.max(initial=-1)) + 1)[robot + 1]
     r ^= np.uint64((int(step) + 1 + int(_M1)) & _MASK64)
@@ -146,7 +146,8 @@ def hash64_array(seed: int, stream: int, robot: np.ndarray, step: int,
     else:
         d = draw.astype(np.uint64) + np.uint64(1)
         d *= _M2
-    return _mix_array(r ^ d).reshape(shape)
+    z = _mix_array(r ^ d)
+    return z.reshape(draw.shape) if scalar_robot else z   # the shape robot x draw broadcast to
 
 
 def uniform_array(seed: int, stream: int, robot: np.ndarray, step: int,

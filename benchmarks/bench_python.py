@@ -1,0 +1,193 @@
+"""Python controllers: the batch path beside the compiled loop and the per-robot Python path.
+
+    python benchmarks/bench_python.py --out benchmarks/bench_python.json
+    python benchmarks/bench_python.py --quick                      # smoke, ~20 s
+
+random_walk's rules three ways, in one process, on the same worlds and seeds:
+
+- ``compiled``: the compiled ``random_walk`` in the compiled loop (``swarm.step``);
+- ``batch_numpy``: ``random_walk_numpy``, one NumPy ``decide_batch`` per step between
+  the compiled stages (``swarm.batch``); its runs are bit-identical to the compiled
+  ones, which this benchmark checks again on the worlds it times;
+- ``per_robot_python``: random_walk's ``decide`` source run as plain Python, called
+  once per robot and step by the Python driver (``swarm.step.python_advance``).
+
+Worlds: the canonical one for 2 robots, ``swarm.constant_density_scenario`` for 100
+and 1,000 (the robot density of the canonical arena). Each point steps a built world
+a fixed number of steps after ``WARMUP`` untimed ones, without records; its rate is
+robot-steps per CPU second of this thread (``time.thread_time``), the median of the
+repeats. The machine's load average is recorded beside the numbers, since the VM
+is shared: compare the paths within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+
+import swarm  # noqa: E402
+from controllers import random_walk  # noqa: E402
+from controllers.api import PythonController, params_to_array  # noqa: E402
+from controllers.random_walk_numpy import CONTROLLER as RW_NUMPY  # noqa: E402
+from swarm.batch import BatchStepper, batch_advance, is_batch  # noqa: E402
+from swarm.params import steps_per  # noqa: E402
+from swarm.run import senses_of  # noqa: E402
+from swarm.step import STATUS_FAULT, STATUS_OK, compiled_advance, python_advance  # noqa: E402
+
+ROBOTS = (2, 100, 1000)
+WARMUP = 20
+SEEDS = (11, 12, 13, 14, 15)
+#: robot-steps timed per repeat and path (the per-robot Python path is ~50x slower)
+BUDGET = {"compiled": 2_000_000, "batch_numpy": 1_000_000, "per_robot_python": 40_000}
+TARGETS = {"batch_numpy_at_100": 1e6, "batch_numpy_at_1000": 3e6,
+           "batch_over_per_robot_at_100": 10.0}
+
+
+class PerRobotRandomWalk(PythonController):
+    """random_walk's rules as plain Python: its ``decide``'s source, one call per robot."""
+
+    name = "random_walk (per-robot Python)"
+    Params = random_walk.Params
+    senses = frozenset()
+
+    def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
+        return random_walk.init_memory(params, n_robots)
+
+    def decide(self, obs, memory, params, seed, robot, step, out) -> None:  # noqa: ANN001
+        random_walk.decide.py_func(obs, memory, params, seed, robot, step, out)
+
+
+PATHS = {"compiled": random_walk.CONTROLLER, "batch_numpy": RW_NUMPY,
+         "per_robot_python": PerRobotRandomWalk()}
+
+
+def scenario_for(n: int) -> swarm.Scenario:
+    return swarm.canonical_scenario() if n == 2 else swarm.constant_density_scenario(n)
+
+
+def step_world(world: swarm.World, ctrl: Any, n_steps: int, warmup: int) -> tuple[float, Any]:
+    """(CPU s of ``n_steps`` steps after ``warmup`` untimed ones, the final memory), driven
+    as ``swarm.run`` drives it (chunks of 60 s, an overflowed puck grid grown between them)
+    without records."""
+    params = ctrl.make_params()
+    memory = np.ascontiguousarray(ctrl.init_memory(params, world.robots.xy.shape[0]),
+                                  dtype=np.float64)
+    cparams = params_to_array(params)
+    batch = is_batch(ctrl)
+    stepper = BatchStepper(world) if batch else None
+    loop = compiled_advance(world.wp, world.robots, world.pucks, world.obst, world.pgrid,
+                            world.rgrid, world.scratch) if ctrl.compiled else None
+    chunk = steps_per(60.0, world.wp.dt)
+    status = world.scratch.status
+    step = 0
+    c0 = time.thread_time()
+    while step < warmup + n_steps:
+        if step == warmup:
+            c0 = time.thread_time()
+        end = warmup if step < warmup else warmup + n_steps
+        k = min(chunk - step % chunk, end - step)
+        if batch:
+            done, _ = batch_advance(ctrl, stepper, step, k, memory, cparams)
+        else:
+            args = (step, k, world.seed, world.wp, world.robots, world.pucks, world.obst,
+                    world.pgrid, world.rgrid, world.scratch, memory, cparams, world.mask_ones)
+            done = loop(ctrl.decide, *args) if loop is not None else \
+                python_advance(ctrl.decide, *args)[0]
+        step += done
+        if status[0] == STATUS_FAULT:
+            raise RuntimeError(f"{ctrl.name} faulted at robot {status[1]}, step {status[3]}")
+        if world.pgrid.shape[2] != 0:
+            world.rebuild_puck_grid()
+        if status[0] != STATUS_OK:
+            raise RuntimeError(f"{ctrl.name}: the run stopped early (status {status[0]})")
+    return time.thread_time() - c0, memory
+
+
+def measure(n: int, repeats: int, scale: float) -> dict:
+    """Every path at ``n`` robots: median robot-steps per CPU s, and whether the batch
+    path's final state equals the compiled one's (same seed, same steps)."""
+    scenario = scenario_for(n)
+    out: dict[str, Any] = {"robots": n, "pucks": scenario.pucks.grid_rows * scenario.pucks.grid_cols}
+    finals: dict[str, list] = {}
+    for name, ctrl in PATHS.items():
+        steps = max(20, int(BUDGET[name] * scale) // n)
+        rates, states = [], []
+        for r in range(repeats):
+            world = swarm.World(scenario, SEEDS[r % len(SEEDS)], senses_of(ctrl))
+            cpu, memory = step_world(world, ctrl, steps, WARMUP)
+            rates.append(steps * n / cpu)
+            states.append((steps, world.robots.xy.copy(), world.pucks.xy.copy(), memory))
+        out[name] = {"steps": steps, "rates": rates,
+                     "median_robot_steps_per_cpu_s": statistics.median(rates)}
+        finals[name] = states
+    # the batch path's state after its own step count, against the compiled path rerun to it
+    same = []
+    for r, (steps, rxy, pxy, mem) in enumerate(finals["batch_numpy"]):
+        world = swarm.World(scenario, SEEDS[r % len(SEEDS)], frozenset())
+        _, cmem = step_world(world, random_walk.CONTROLLER, steps, WARMUP)
+        same.append(bool(np.array_equal(rxy, world.robots.xy)
+                         and np.array_equal(pxy, world.pucks.xy) and np.array_equal(mem, cmem)))
+    out["batch_equals_compiled"] = same
+    med = {k: out[k]["median_robot_steps_per_cpu_s"] for k in PATHS}
+    out["batch_over_per_robot"] = med["batch_numpy"] / med["per_robot_python"]
+    out["batch_over_compiled"] = med["batch_numpy"] / med["compiled"]
+    return out
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="a tenth of the steps, one repeat")
+    ap.add_argument("--out", default=None, help="JSON file (default: print only)")
+    args = ap.parse_args(argv)
+    repeats, scale = (1, 0.1) if args.quick else (args.repeats, 1.0)
+    load0 = os.getloadavg()
+    points = [measure(n, repeats, scale) for n in ROBOTS]
+    by_n = {p["robots"]: p for p in points}
+    b100 = by_n[100]["batch_numpy"]["median_robot_steps_per_cpu_s"]
+    b1000 = by_n[1000]["batch_numpy"]["median_robot_steps_per_cpu_s"]
+    report = {
+        "benchmark": "bench_python", "repeats": repeats, "quick": args.quick,
+        "warmup_steps": WARMUP,
+        "machine": {"platform": platform.platform(), "processor": platform.processor(),
+                    "cpu_count": os.cpu_count(), "load_average_start": load0,
+                    "load_average_end": os.getloadavg(), "python": sys.version.split()[0],
+                    "numpy": np.__version__, "numba": numba.__version__},
+        "points": points,
+        "targets": TARGETS,
+        "met": {"batch_numpy_at_100": b100 >= TARGETS["batch_numpy_at_100"],
+                "batch_numpy_at_1000": b1000 >= TARGETS["batch_numpy_at_1000"],
+                "batch_over_per_robot_at_100":
+                    by_n[100]["batch_over_per_robot"] >= TARGETS["batch_over_per_robot_at_100"]},
+    }
+    print(f"{'robots':>7} {'compiled':>14} {'batch NumPy':>14} {'per-robot Py':>14}  "
+          f"batch/per-robot  batch/compiled  batch == compiled")
+    for p in points:
+        rates = [p[k]["median_robot_steps_per_cpu_s"] for k in PATHS]
+        print(f"{p['robots']:>7} " + " ".join(f"{r / 1e6:>12.3f} M" for r in rates)
+              + f"  {p['batch_over_per_robot']:>14.1f}x {p['batch_over_compiled']:>14.2f}x  "
+              f"{all(p['batch_equals_compiled'])}")
+    print(f"load average {load0[0]:.2f} -> {report['machine']['load_average_end'][0]:.2f}; "
+          f"targets met: {report['met']}")
+    if args.out:
+        Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
+        print(f"written {args.out}")
+    return report
+
+
+if __name__ == "__main__":
+    main()
