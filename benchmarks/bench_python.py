@@ -121,7 +121,8 @@ def measure(n: int, repeats: int, scale: float) -> dict:
     """Every path at ``n`` robots: median robot-steps per CPU s, and whether the batch
     path's final state equals the compiled one's (same seed, same steps)."""
     scenario = scenario_for(n)
-    out: dict[str, Any] = {"robots": n, "pucks": scenario.pucks.grid_rows * scenario.pucks.grid_cols}
+    pucks = swarm.World(scenario, SEEDS[0], frozenset()).pucks.xy.shape[0]
+    out: dict[str, Any] = {"robots": n, "pucks": pucks}
     finals: dict[str, list] = {}
     for name, ctrl in PATHS.items():
         steps = max(20, int(BUDGET[name] * scale) // n)

@@ -127,10 +127,47 @@ makes runs identical across drivers and machines.
 """
 
 
+def render_python(bench: dict) -> str:
+    """The section of ``bench_python.json``: the batch path beside the other two."""
+    m = bench["machine"]
+    paths = (("compiled", "compiled random_walk"), ("batch_numpy", "NumPy batch random_walk_numpy"),
+             ("per_robot_python", "per-robot Python random_walk"))
+    rows = "\n".join(
+        f"| {p['robots']:,} | {p['pucks']:,} | "
+        + " | ".join(f"{p[k]['median_robot_steps_per_cpu_s']:,.0f}" for k, _ in paths)
+        + f" | {p['batch_over_per_robot']:.1f}x | {p['batch_over_compiled']:.2f}x | "
+        f"{all(p['batch_equals_compiled'])} |" for p in bench["points"])
+    by_n = {p["robots"]: p for p in bench["points"]}
+    t, met = bench["targets"], bench["met"]
+    yes = {True: "yes", False: "**no**"}
+    return f"""
+## Python controllers (`bench_python.json`)
+
+`python benchmarks/bench_python.py --out benchmarks/bench_python.json`: random_walk's rules
+three ways in one process, on the same worlds and seeds (canonical for 2 robots, constant
+density for 100 and 1,000), robot-steps per CPU second (median of {bench['repeats']}; load
+average {m['load_average_start'][0]:.2f} at the start, {m['load_average_end'][0]:.2f} at the
+end: on this shared VM compare the columns, measured side by side, more than the absolute
+numbers).
+
+| robots | pucks | {' | '.join(label for _, label in paths)} | batch / per-robot | batch / compiled | batch state == compiled |
+|---:|---:|---:|---:|---:|---:|---:|---|
+{rows}
+
+| target (issue 15) | measured | met? |
+|---|---|---|
+| NumPy batch >= {t['batch_numpy_at_100']:,.0f} robot-steps/s at 100 robots | {by_n[100]['batch_numpy']['median_robot_steps_per_cpu_s']:,.0f} | {yes[met['batch_numpy_at_100']]} |
+| NumPy batch >= {t['batch_numpy_at_1000']:,.0f} robot-steps/s at 1,000 robots | {by_n[1000]['batch_numpy']['median_robot_steps_per_cpu_s']:,.0f} | {yes[met['batch_numpy_at_1000']]} |
+| NumPy batch >= {t['batch_over_per_robot_at_100']:.0f}x the per-robot Python path at 100 robots | {by_n[100]['batch_over_per_robot']:.1f}x | {yes[met['batch_over_per_robot_at_100']]} |
+"""
+
+
 def main() -> None:
     load = lambda name: json.loads((HERE / name).read_text())  # noqa: E731
     text = render(load("bench_scale.json"), load("bench_engine.json"), load("bench_study.json"),
                   load("bench_controllers.json"))
+    if (HERE / "bench_python.json").exists():
+        text += render_python(load("bench_python.json"))
     (HERE.parent / "BENCHMARKS.md").write_text(text)
 
 

@@ -54,9 +54,9 @@ _MEM_NEXT = rw.MEM_NEXT_WANDER
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
     """``swarm.kernels.kinematics.wrap_angle`` element-wise: angles to (-pi, pi]."""
-    inside = (a > -_PI) & (a <= _PI)
-    if np.count_nonzero(inside) == inside.size:
+    if np.count_nonzero(np.abs(a) < _PI) == a.size:   # the common case, two calls
         return a
+    inside = (a > -_PI) & (a <= _PI)
     b = a - _TWO_PI * np.floor((a + _PI) / _TWO_PI)
     b = np.where(b <= -_PI, _PI, b)
     return np.where(inside, a, b)

@@ -94,13 +94,21 @@ def _mix_int(z: int) -> int:
     return z ^ (z >> 31)
 
 
+# 0-d uint64 constants: NumPy combines them with uint64 arrays faster than scalars
+_A30, _A27, _A31, _A11 = (np.array(k, np.uint64) for k in (30, 27, 31, 11))
+_AM1, _AM2 = np.array(_M1), np.array(_M2)
+
+
 def _mix_array(z: np.ndarray) -> np.ndarray:
     """``_mix`` in place on a uint64 array (NumPy's uint64 products wrap modulo 2**64)."""
-    z ^= z >> _S30
-    z *= _M1
-    z ^= z >> _S27
-    z *= _M2
-    z ^= z >> _S31
+    t = np.right_shift(z, _A30)
+    z ^= t
+    z *= _AM1
+    np.right_shift(z, _A27, out=t)
+    z ^= t
+    z *= _AM2
+    np.right_shift(z, _A31, out=t)
+    z ^= t
     return z
 
 
@@ -138,14 +146,19 @@ def hash64_array(seed: int, stream: int, robot: np.ndarray, step: int,
     scalar_robot = robot.ndim == 0
     if scalar_robot:   # 0-d arithmetic would warn on the intended wrap-around
         robot = robot.reshape(1)
-    r = _robot_prefix(int(seed), int(stream), int(robot.max(initial=-1)) + 1)[robot + 1]
-    r ^= np.uint64((int(step) + 1 + int(_M1)) & _MASK64)
+    prefix = _PREFIX_CACHE.get((int(seed), int(stream)))
+    try:
+        r = prefix[robot + 1]                     # a copy: fancy indexing
+    except (TypeError, IndexError):               # none yet, or too few robots
+        prefix = _robot_prefix(int(seed), int(stream), int(robot.max(initial=-1)) + 1)
+        r = prefix[robot + 1]
+    r ^= np.array((int(step) + 1 + int(_M1)) & _MASK64, np.uint64)
     r = _mix_array(r)
     if draw.ndim == 0:
-        d = np.uint64(((int(draw) + 1) * int(_M2)) & _MASK64)
+        d = np.array(((int(draw) + 1) * int(_M2)) & _MASK64, np.uint64)
     else:
         d = draw.astype(np.uint64) + np.uint64(1)
-        d *= _M2
+        d *= _AM2
     z = _mix_array(r ^ d)
     return z.reshape(draw.shape) if scalar_robot else z   # the shape robot x draw broadcast to
 
@@ -154,4 +167,6 @@ def uniform_array(seed: int, stream: int, robot: np.ndarray, step: int,
                   draw: np.ndarray | int) -> np.ndarray:
     """``uniform`` over arrays: float64 draws in [0, 1), equal bit for bit to the
     compiled ``uniform(seed, stream, robot, step, draw)`` of each element."""
-    return (hash64_array(seed, stream, robot, step, draw) >> _S11).astype(np.float64) * _INV_2_53
+    z = hash64_array(seed, stream, robot, step, draw)
+    z >>= _A11
+    return z.astype(np.float64) * _INV_2_53
