@@ -245,3 +245,4 @@ def as_batch(ctrl: Any, skip: int = -1) -> Any:
     """``ctrl`` itself when it is a batch controller, else ``RowsAsBatch(ctrl, skip)``
     (a batch controller's ``skip`` row is restored after its call by the caller)."""
     return ctrl if is_batch(ctrl) else RowsAsBatch(ctrl, skip)
+
