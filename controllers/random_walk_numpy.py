@@ -90,49 +90,55 @@ class RandomWalkNumpy(BatchController):
         cruising = phase == mo.PHASE_CRUISE
         obstacle = np.add.reduce(obs[:, OBS_IR:OBS_IR + 5], axis=1) > 0.0   # bits: exact
         holding = obs[:, OBS_HOLDING] > 0.0
-        put_down = holding & (obs[:, OBS_PUCK_AHEAD] > 0.0)        # mo.should_put_down
-        put_down &= obs[:, OBS_GRIP_MODE] == 0.0
-        put_down |= obs[:, OBS_GRIP_EVENT] > 0.0
+        put_down = obs[:, OBS_GRIP_EVENT] > 0.0                     # mo.should_put_down
+        if obs[0, OBS_GRIP_MODE] == 0.0:   # the gripper mode is the world's, one for all
+            put_down |= holding & (obs[:, OBS_PUCK_AHEAD] > 0.0)
         free = cruising > put_down                                  # cruising, not putting down
         event = free & (obstacle | (memory[:, _MEM_NEXT] <= step))  # rule 1 or rule 4
         event |= put_down
         drawn = event.nonzero()[0]
-        if drawn.size:
-            self._rules(memory, obs, c, seed, step, drawn, put_down[drawn], obstacle[drawn])
-        # rule 2: ready to scoop while cruising with an empty gripper; rule 3 drops
+        dropping = self._rules(memory, obs, c, seed, step, drawn, put_down[drawn],
+                               obstacle[drawn]) if drawn.size else drawn
+        # rule 2: ready to scoop while cruising with an empty gripper (rule 3's robots
+        # now back off, so they keep; then they drop)
         grip = np.where(np.greater(phase == mo.PHASE_CRUISE, holding), GRIP_PICK, GRIP_KEEP)
-        grip[put_down] = GRIP_DROP
+        if dropping.size:
+            grip[dropping] = GRIP_DROP
         self._act(memory, theta, c, out)
         out[:, CMD_GRIP] = grip
 
     @staticmethod
     def _rules(memory: np.ndarray, obs: np.ndarray, c: Any, seed: int, step: int,
-               drawn: np.ndarray, put_down: np.ndarray, obstacle: np.ndarray) -> None:
+               drawn: np.ndarray, put_down: np.ndarray, obstacle: np.ndarray) -> np.ndarray:
         """Rules 3, 1 and 4 for the robots ``drawn`` (those that draw random numbers now),
-        in random_walk's priority: put down > turn away > wander."""
+        in random_walk's priority: put down > turn away > wander. Returns the robots
+        that put down."""
         u = rng.uniform_array(seed, rw.STREAM, drawn[:, None], step, _DRAWS)
         theta = obs[drawn, OBS_THETA]
-        r = drawn[put_down]
-        if r.size:   # rule 3 (and Beckers' release): put down, back off, random turn
-            k = put_down
-            side = np.where(u[k, 1] < 0.5, 1.0, -1.0)
-            turn = c.drop_lo + (c.drop_hi - c.drop_lo) * u[k, 0]
-            memory[r, mo.MEM_PHASE] = mo.PHASE_BACKOFF
-            memory[r, mo.MEM_LEFT] = c.backoff_steps
-            memory[r, mo.MEM_AFTER] = wrap_angle(theta[k] + side * turn)
-        rest = ~put_down
+        dropping = drawn[put_down]
+        if dropping.size:   # rule 3 (and Beckers' release): put down, back off, random turn
+            uk = u[put_down]
+            side = np.where(uk[:, 1] < 0.5, 1.0, -1.0)
+            turn = c.drop_lo + (c.drop_hi - c.drop_lo) * uk[:, 0]
+            memory[dropping, mo.MEM_PHASE] = mo.PHASE_BACKOFF
+            memory[dropping, mo.MEM_LEFT] = c.backoff_steps
+            memory[dropping, mo.MEM_AFTER] = wrap_angle(theta[put_down] + side * turn)
+            rest = ~put_down
+        else:
+            rest = np.ones_like(put_down)
         k = rest & obstacle
         r = drawn[k]
         if r.size:   # rule 1: turn away by a random angle (mo.turn_away_target)
+            uk = u[k]
             ir = obs[r, OBS_IR:OBS_IR + 5]
             left = ir[:, 0] + ir[:, 1]
             right = ir[:, 3] + ir[:, 4]
-            sign = np.where(u[k, 3] < 0.5, 1.0, -1.0)
+            sign = np.where(uk[:, 3] < 0.5, 1.0, -1.0)
             sign[left > right] = -1.0
             sign[right > left] = 1.0
             memory[r, mo.MEM_PHASE] = mo.PHASE_TURN
             memory[r, mo.MEM_TARGET] = wrap_angle(
-                theta[k] + sign * (c.avoid_lo + (c.avoid_hi - c.avoid_lo) * u[k, 2]))
+                theta[k] + sign * (c.avoid_lo + (c.avoid_hi - c.avoid_lo) * uk[:, 2]))
         k = rest > obstacle
         r = drawn[k]
         if r.size:   # rule 4: a random heading change every few seconds
@@ -140,15 +146,15 @@ class RandomWalkNumpy(BatchController):
             memory[r, mo.MEM_TARGET] = wrap_angle(memory[r, mo.MEM_TARGET] + w * c.wander_max
                                                   * _D2R)
             memory[r, _MEM_NEXT] = step + c.wander_steps
+        return dropping
 
     @staticmethod
     def _act(memory: np.ndarray, theta: np.ndarray, c: Any, out: np.ndarray) -> None:
-        """``mo.act`` over all robots: the motion part of every command row."""
+        """``mo.act`` over all robots: the phase changes first, then every command row
+        (heading mode), then the rows that reverse or turn on the spot."""
         phase = memory[:, mo.MEM_PHASE]
         target = memory[:, mo.MEM_TARGET]
-        out[:, CMD_MODE] = MODE_HEADING
-        out[:, CMD_HEADING] = target                 # rows that turn or reverse: below
-        out[:, CMD_SPEED] = c.cruise_speed
+        rev = spin = None
         back = (phase == mo.PHASE_BACKOFF).nonzero()[0]
         if back.size:
             left = memory[back, mo.MEM_LEFT]
@@ -156,22 +162,27 @@ class RandomWalkNumpy(BatchController):
             rev = back[going]
             memory[rev, mo.MEM_LEFT] = left[going] - 1.0
             done = back[~going]                      # backed off: turn to the heading chosen
-            phase[done] = mo.PHASE_TURN
-            target[done] = wrap_angle(memory[done, mo.MEM_AFTER])
-            out[rev, CMD_MODE] = MODE_VELOCITY
-            out[rev, CMD_V] = -c.backoff_speed
-            out[rev, CMD_OMEGA] = 0.0
+            if done.size:
+                phase[done] = mo.PHASE_TURN
+                target[done] = wrap_angle(memory[done, mo.MEM_AFTER])
         turn = (phase == mo.PHASE_TURN).nonzero()[0]
         if turn.size:
             err = wrap_angle(target[turn] - theta[turn])
-            spin = np.abs(err) > c.turn_tol
-            phase[turn[~spin]] = mo.PHASE_CRUISE     # within tolerance: cruise on
-            t = turn[spin]
-            out[turn[~spin], CMD_HEADING] = target[turn[~spin]]
-            out[t, CMD_MODE] = MODE_VELOCITY
-            out[t, CMD_V] = 0.0
-            out[t, CMD_OMEGA] = np.minimum(np.maximum(err[spin] / c.dt, -c.omega_max),
-                                           c.omega_max)
+            turning = np.abs(err) > c.turn_tol
+            phase[turn[~turning]] = mo.PHASE_CRUISE  # within tolerance: cruise on
+            spin = turn[turning]
+        out[:, CMD_MODE] = MODE_HEADING
+        out[:, CMD_HEADING] = target
+        out[:, CMD_SPEED] = c.cruise_speed
+        if rev is not None and rev.size:
+            out[rev, CMD_MODE] = MODE_VELOCITY
+            out[rev, CMD_V] = -c.backoff_speed      # CMD_V, CMD_OMEGA share the heading
+            out[rev, CMD_OMEGA] = 0.0                # mode's slots
+        if spin is not None and spin.size:
+            out[spin, CMD_MODE] = MODE_VELOCITY
+            out[spin, CMD_V] = 0.0
+            out[spin, CMD_OMEGA] = np.minimum(np.maximum(err[turning] / c.dt, -c.omega_max),
+                                              c.omega_max)
 
 
 _DRAWS = np.arange(5)[None, :]   # random_walk's draws 0-4 at one step
