@@ -10,7 +10,10 @@ random_walk's rules three ways, in one process, on the same worlds and seeds:
   the compiled stages (``swarm.batch``); its runs are bit-identical to the compiled
   ones, which this benchmark checks again on the worlds it times;
 - ``per_robot_python``: random_walk's ``decide`` source run as plain Python, called
-  once per robot and step by the Python driver (``swarm.step.python_advance``).
+  once per robot and step by the Python driver (``swarm.step.python_advance``);
+- ``batch_floor``: a batch controller of four column writes (every robot cruises):
+  the cost of the batch path around the Python call, for comparison (other
+  dynamics than random_walk's, so no state comparison).
 
 Worlds: the canonical one for 2 robots, ``swarm.constant_density_scenario`` for 100
 and 1,000 (the robot density of the canonical arena). Each point steps a built world
@@ -41,9 +44,19 @@ import numpy as np  # noqa: E402
 
 import swarm  # noqa: E402
 from controllers import random_walk  # noqa: E402
-from controllers.api import PythonController, params_to_array  # noqa: E402
+from controllers.api import (  # noqa: E402
+    CMD_GRIP,
+    CMD_HEADING,
+    CMD_MODE,
+    CMD_SPEED,
+    GRIP_PICK,
+    MODE_HEADING,
+    OBS_THETA,
+    PythonController,
+    params_to_array,
+)
 from controllers.random_walk_numpy import CONTROLLER as RW_NUMPY  # noqa: E402
-from swarm.batch import BatchStepper, batch_advance, is_batch  # noqa: E402
+from swarm.batch import BatchController, BatchStepper, batch_advance, is_batch  # noqa: E402
 from swarm.params import steps_per  # noqa: E402
 from swarm.run import senses_of  # noqa: E402
 from swarm.step import STATUS_FAULT, STATUS_OK, compiled_advance, python_advance  # noqa: E402
@@ -52,7 +65,8 @@ ROBOTS = (2, 100, 1000)
 WARMUP = 20
 SEEDS = (11, 12, 13, 14, 15)
 #: robot-steps timed per repeat and path (the per-robot Python path is ~50x slower)
-BUDGET = {"compiled": 2_000_000, "batch_numpy": 1_000_000, "per_robot_python": 40_000}
+BUDGET = {"compiled": 2_000_000, "batch_numpy": 1_000_000, "per_robot_python": 40_000,
+          "batch_floor": 1_000_000}
 TARGETS = {"batch_numpy_at_100": 1e6, "batch_numpy_at_1000": 3e6,
            "batch_over_per_robot_at_100": 10.0}
 
@@ -71,8 +85,22 @@ class PerRobotRandomWalk(PythonController):
         random_walk.decide.py_func(obs, memory, params, seed, robot, step, out)
 
 
+class StraightBatch(BatchController):
+    """The floor of the batch path: a ``decide_batch`` of four column writes (every robot
+    cruises along its heading, gripper ready): what the path costs around the Python call."""
+
+    name = "straight_batch"
+    senses = frozenset()
+
+    def decide_batch(self, obs, memory, params, seed, step, out) -> None:  # noqa: ANN001
+        out[:, CMD_MODE] = MODE_HEADING
+        out[:, CMD_HEADING] = obs[:, OBS_THETA]
+        out[:, CMD_SPEED] = 0.1
+        out[:, CMD_GRIP] = GRIP_PICK
+
+
 PATHS = {"compiled": random_walk.CONTROLLER, "batch_numpy": RW_NUMPY,
-         "per_robot_python": PerRobotRandomWalk()}
+         "per_robot_python": PerRobotRandomWalk(), "batch_floor": StraightBatch()}
 
 
 def scenario_for(n: int) -> swarm.Scenario:
@@ -175,8 +203,8 @@ def main(argv: list[str] | None = None) -> dict:
                 "batch_over_per_robot_at_100":
                     by_n[100]["batch_over_per_robot"] >= TARGETS["batch_over_per_robot_at_100"]},
     }
-    print(f"{'robots':>7} {'compiled':>14} {'batch NumPy':>14} {'per-robot Py':>14}  "
-          f"batch/per-robot  batch/compiled  batch == compiled")
+    print(f"{'robots':>7} {'compiled':>14} {'batch NumPy':>14} {'per-robot Py':>14} "
+          f"{'batch floor':>14}  batch/per-robot  batch/compiled  batch == compiled")
     for p in points:
         rates = [p[k]["median_robot_steps_per_cpu_s"] for k in PATHS]
         print(f"{p['robots']:>7} " + " ".join(f"{r / 1e6:>12.3f} M" for r in rates)

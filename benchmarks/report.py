@@ -131,7 +131,8 @@ def render_python(bench: dict) -> str:
     """The section of ``bench_python.json``: the batch path beside the other two."""
     m = bench["machine"]
     paths = (("compiled", "compiled random_walk"), ("batch_numpy", "NumPy batch random_walk_numpy"),
-             ("per_robot_python", "per-robot Python random_walk"))
+             ("per_robot_python", "per-robot Python random_walk"),
+             ("batch_floor", "batch floor (4 column writes)"))
     rows = "\n".join(
         f"| {p['robots']:,} | {p['pucks']:,} | "
         + " | ".join(f"{p[k]['median_robot_steps_per_cpu_s']:,.0f}" for k, _ in paths)
@@ -151,7 +152,7 @@ end: on this shared VM compare the columns, measured side by side, more than the
 numbers).
 
 | robots | pucks | {' | '.join(label for _, label in paths)} | batch / per-robot | batch / compiled | batch state == compiled |
-|---:|---:|---:|---:|---:|---:|---:|---|
+|---:|---:|---:|---:|---:|---:|---:|---:|---|
 {rows}
 
 | target (issue 15) | measured | met? |
