@@ -127,3 +127,29 @@ def test_an_exception_in_decide_batch_names_the_step():
                              r"raised.*ZeroDivisionError") as info:
         swarm.run(s, _Straight(raise_at=4), seed=1)
     assert isinstance(info.value.__cause__, ZeroDivisionError)
+
+
+def test_as_batch_runs_a_per_robot_controller_over_every_row_but_the_skipped_one():
+    from swarm.batch import as_batch
+    from tests.swarm.test_determinism import PyRandomWalk
+
+    world = swarm.World(swarm.apply_overrides(SHORT, ["robots.count=5"]), 3, frozenset())
+    obs = world.sense(0)
+    params = random_walk.CONTROLLER.make_params()
+    p = np.array(list(params), dtype=np.float64)
+    outs = {}
+    for name, ctrl in (("compiled", random_walk.CONTROLLER), ("python", PyRandomWalk())):
+        memory = random_walk.init_memory(params, 5)
+        out = np.full((5, 5), np.nan)
+        as_batch(ctrl, skip=2).decide_batch(obs, memory, p, 3, 0, out)
+        outs[name] = (out, memory)
+    # robot by robot, the compiled decide itself
+    memory = random_walk.init_memory(params, 5)
+    want = np.full((5, 5), np.nan)
+    for r in (0, 1, 3, 4):
+        random_walk.decide(obs[r], memory[r], p, 3, r, 0, want[r])
+    for out, mem in outs.values():
+        assert np.array_equal(out, want, equal_nan=True)   # row 2 left as it was: NaN
+        assert np.isnan(out[2]).all() and np.isnan(mem[2, 2])   # its memory untouched
+        assert np.array_equal(mem, memory, equal_nan=True)
+    assert as_batch(RW_NUMPY) is RW_NUMPY

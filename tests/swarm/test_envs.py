@@ -272,3 +272,16 @@ def test_gymnasium_make_builds_the_single_agent_env():
     env = gymnasium.make(ENV_ID, scenario=SMALL, max_steps=10)
     obs, _ = env.reset(seed=1)
     assert env.observation_space.contains(obs)
+
+
+def test_the_random_policy_example_runs_and_reports(capsys):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "rl_random_policy.py"
+    spec = importlib.util.spec_from_file_location("rl_random_policy", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out = module.main(["--steps", "200", "--robots", "3"])
+    assert out["steps"] == 200 and out["clusters"] >= 1
+    assert "env steps/s" in capsys.readouterr().out
