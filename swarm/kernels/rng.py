@@ -136,6 +136,26 @@ def _robot_prefix(seed: int, stream: int, n_robots: int) -> np.ndarray:
     return prefix
 
 
+_DRAW_CACHE: dict[tuple, np.ndarray] = {}
+
+
+def _draw_term(draw: np.ndarray) -> np.ndarray:
+    """(draw + 1) * M2 of the last round of ``hash64``; a controller asks for the same few
+    draw arrays every step, so they are kept."""
+    key = (draw.shape, draw.tobytes())
+    d = _DRAW_CACHE.get(key)
+    if d is None:
+        if draw.ndim == 0:
+            d = np.array(((int(draw) + 1) * int(_M2)) & _MASK64, np.uint64)
+        else:
+            d = draw.astype(np.uint64) + np.uint64(1)
+            d *= _AM2
+        if len(_DRAW_CACHE) >= 64:
+            _DRAW_CACHE.clear()
+        _DRAW_CACHE[key] = d
+    return d
+
+
 def hash64_array(seed: int, stream: int, robot: np.ndarray, step: int,
                  draw: np.ndarray | int) -> np.ndarray:
     """``hash64`` of every robot index in ``robot`` (any shape, integers >= -1) at one
@@ -154,12 +174,7 @@ def hash64_array(seed: int, stream: int, robot: np.ndarray, step: int,
         r = prefix[robot + 1]
     r ^= np.array((int(step) + 1 + int(_M1)) & _MASK64, np.uint64)
     r = _mix_array(r)
-    if draw.ndim == 0:
-        d = np.array(((int(draw) + 1) * int(_M2)) & _MASK64, np.uint64)
-    else:
-        d = draw.astype(np.uint64) + np.uint64(1)
-        d *= _AM2
-    z = _mix_array(r ^ d)
+    z = _mix_array(r ^ _draw_term(draw))
     return z.reshape(draw.shape) if scalar_robot else z   # the shape robot x draw broadcast to
 
 
