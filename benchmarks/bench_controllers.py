@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 import swarm
-from controllers import registry
+from swarm import registry
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from benchmarks.bench_scale import resolve, step_world  # noqa: E402

@@ -53,8 +53,8 @@ import numpy as np  # noqa: E402
 
 import swarm  # noqa: E402
 from benchmarks import numpy_baseline as nb  # noqa: E402
-from controllers import registry  # noqa: E402
-from controllers.api import params_to_array  # noqa: E402
+from swarm import registry  # noqa: E402
+from swarm.controller import params_to_array  # noqa: E402
 from swarm.params import steps_per  # noqa: E402
 from swarm.run import senses_of  # noqa: E402
 from swarm.step import STATUS_FAULT, STATUS_OK, compiled_advance, python_advance  # noqa: E402

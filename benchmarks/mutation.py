@@ -46,7 +46,8 @@ REPO = Path(__file__).resolve().parent.parent
 RESULTS = REPO / "benchmarks" / "results" / "mutation.jsonl"
 SUMMARY = REPO / "benchmarks" / "results" / "mutation.json"
 DEFAULT_TIMEOUT_S = 1800.0   # per mutant; a mutant that hangs the tests counts as killed
-CORE = ("swarm/kernels/*.py", "swarm/step.py", "swarm/replicates.py", "controllers/*.py",
+CORE = ("swarm/kernels/*.py", "swarm/step.py", "swarm/replicates.py", "swarm/controller.py",
+        "controllers/*.py",
         "legged/ga.py", "legged/evolve.py", "legged/khepera/robot.py",
         "legged/quadruped/tasks.py")
 
@@ -83,7 +84,7 @@ CURATED: tuple[tuple[str, str, str, str, str], ...] = (
     ("rng-stream-ignored", "swarm/kernels/rng.py",
      "z = _mix(z ^ (np.uint64(stream) + _GOLDEN))", "z = _mix(z ^ (np.uint64(0) + _GOLDEN))",
      "RNG stream id ignored in the hash"),
-    ("check-mode-disabled", "controllers/api.py",
+    ("check-mode-disabled", "swarm/controller.py",
      "if out[CMD_MODE] not in (MODE_HEADING, MODE_VELOCITY):", "if False:",
      "check_controller's mode check disabled"),
     ("khepera-outside-weight", "legged/khepera/robot.py",
@@ -280,6 +281,8 @@ TEST_MAP: tuple[tuple[str, tuple[str, ...]], ...] = (
                        "tests/benchmarks/test_numpy_baseline.py")),
     ("swarm/replicates.py", ("tests/swarm/test_resume*.py", "tests/swarm/test_replicates.py",
                              "tests/studies/test_studies.py")),
+    ("swarm/controller.py", ("tests/controllers/test_check_controller.py",
+                             "tests/controllers/test_*.py", "tests/swarm/test_faults.py")),
     ("swarm/*.py", ("tests/swarm/test_*.py",)),
     ("controllers/*.py", ("tests/controllers/test_*.py",)),
     ("legged/ga.py", ("tests/legged/test_ga*.py", "tests/legged/test_evolve*.py")),

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.api import (
+from swarm.controller import (
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,
@@ -875,7 +875,7 @@ def run_steps(world: NumpyWorld, controller: Any, n_steps: int, step0: int = 0,
               memory: np.ndarray | None = None) -> np.ndarray:
     """Step ``world`` ``n_steps`` times with a compiled controller; returns its memory.
 
-    ``controller`` is a ``controllers.api.Controller`` (its default params).
+    ``controller`` is a ``swarm.controller.Controller`` (its default params).
     Raises ``RuntimeError`` naming the robot and step of an invalid command.
     """
     params = controller.make_params()

@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from controllers.api import (
+from swarm.controller import (
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,

@@ -68,7 +68,7 @@ from numba import njit
 
 from controllers import _idiotypic as net
 from controllers import _motion as mo
-from controllers.api import (
+from swarm.controller import (
     CMD_HEADING,
     CMD_MODE,
     CMD_OMEGA,

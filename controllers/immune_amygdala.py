@@ -27,7 +27,7 @@ from numba import njit
 
 from controllers import _amygdala as amy
 from controllers import immune
-from controllers.api import (
+from swarm.controller import (
     DECIDE_SIG,
     OBS_BLOCKED,
     OBS_DT,

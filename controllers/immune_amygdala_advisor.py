@@ -28,7 +28,7 @@ from numba import njit
 from controllers import _amygdala as amy
 from controllers import immune
 from controllers import immune_amygdala as ia
-from controllers.api import (
+from swarm.controller import (
     DECIDE_SIG,
     OBS_CLUSTER_AHEAD,
     OBS_DT,

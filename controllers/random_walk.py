@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from controllers import _motion as mo
-from controllers.api import (
+from swarm.controller import (
     DECIDE_SIG,
     GRIP_DROP,
     GRIP_KEEP,

@@ -150,7 +150,7 @@ def trace_mechanism(scen: Scenario, controller: str, seed: int,
     than any pick-drop-pick cycle of the rules (a drop is followed by a 1-s
     back-off), so no pick-up is missed.
     """
-    from controllers.api import params_to_array
+    from swarm.controller import params_to_array
     from swarm.run import (
         World,
         compiled_advance,

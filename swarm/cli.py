@@ -126,7 +126,7 @@ def _parse_kv(items: list[str]) -> list[tuple[str, float]]:
 
 
 def cmd_controllers(args: argparse.Namespace) -> int:
-    from controllers import registry
+    from swarm import registry
 
     desc = registry.describe()
     width = max(map(len, desc), default=0)
@@ -136,8 +136,8 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 
 
 def cmd_check_controller(args: argparse.Namespace) -> int:
-    from controllers import registry
-    from controllers.api import check_controller
+    from swarm import registry
+    from swarm.controller import check_controller
 
     ctrl = registry.get(args.name)
     try:
@@ -221,7 +221,7 @@ def run_command(func: Callable[[Any], Any], args: argparse.Namespace) -> int:
     """Call a subcommand; any error becomes one line on stderr, no traceback unless
     debugging. Exit codes: 0 done, 2 bad input or a faulty controller, 1 an internal
     error, 130 interrupted."""
-    from controllers.registry import PluginError
+    from swarm.registry import PluginError
     from swarm.run import ControllerError
 
     try:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from controllers.api import OPTIONAL_SENSES, sense_mask
+from swarm.controller import OPTIONAL_SENSES, sense_mask
 from swarm.scenario import Scenario
 
 MODE_TSANKOVA = 0.0
@@ -82,7 +82,7 @@ def steps_per(seconds: float, dt: float) -> int:
 
 def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParams:
     """Flatten a validated scenario into kernel parameters; ``senses`` are the optional
-    senses the controller reads (``controllers.api.OPTIONAL_SENSES``)."""
+    senses the controller reads (``swarm.controller.OPTIONAL_SENSES``)."""
     R, r = s.robots.radius, s.pucks.radius
     rc = s.sensors.concentration_range
     beckers = s.gripper.mode == "beckers"

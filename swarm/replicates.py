@@ -136,7 +136,7 @@ def execute_task(task: RunTask) -> dict:
 
     run = resolve(task.run_fn)
     if task.run_fn == "swarm:run":
-        from controllers import registry
+        from swarm import registry
 
         registry.get(task.controller)   # a plugin's import is loading, not the run
     report_start()                      # the run's wall-clock limit starts here

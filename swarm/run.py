@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from controllers import registry
-from controllers.api import (
+from swarm import registry
+from swarm.controller import (
     CMD_SENSE,
     CMD_SIZE,
     OBS_SIZE,

@@ -20,7 +20,7 @@
 
 ``advance`` runs the whole pipeline in machine code. It takes the
 controller's ``decide`` as a first-class function of the fixed signature
-``controllers.api.DECIDE_SIG`` and is compiled eagerly for exactly one
+``swarm.controller.DECIDE_SIG`` and is compiled eagerly for exactly one
 signature, so one cached machine-code loop serves every compiled controller.
 ``python_advance`` is the same pipeline driven from Python, for
 controllers written in Python; both call the same stage kernels.
@@ -38,7 +38,7 @@ import numba
 import numpy as np
 from numba import njit, types
 
-from controllers.api import (
+from swarm.controller import (
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,
@@ -88,7 +88,7 @@ FAULT_MESSAGES = {
     FAULT_OMEGA: "returned an angular velocity outside [-omega_max, omega_max]",
     FAULT_RAISED: "raised an exception",
     FAULT_SENSE: f"returned a sense request that is not a whole number in [0, {SENSE_ALL}] "
-                 "(a mask of controllers.api.SENSE_BITS)",
+                 "(a mask of swarm.controller.SENSE_BITS)",
     FAULT_UNWRITTEN: "wrote no command (out is left as the engine pre-filled it, NaN; decide "
                      "must fill out in place, not return a new array)",
 }

@@ -146,7 +146,7 @@ def parse_params(items: Sequence[str]) -> dict[str, dict[str, float]]:
 
 def check_controllers(names_: Sequence[str]) -> tuple[str, ...]:
     """The names, each checked against the registry (unknown -> error with the closest match)."""
-    from controllers import registry
+    from swarm import registry
 
     names_ = tuple(n.strip() for n in names_ if n.strip())
     if not names_:
@@ -165,7 +165,7 @@ def check_controllers(names_: Sequence[str]) -> tuple[str, ...]:
 def check_params(params: Mapping[str, Mapping[str, float]] | None,
                  controllers: Sequence[str]) -> dict[str, dict[str, float]]:
     """Parameter overrides by controller, each a controller of the study with valid values."""
-    from controllers import registry
+    from swarm import registry
 
     params = {c: dict(p) for c, p in (params or {}).items()}
     for ctrl, values in params.items():
@@ -248,7 +248,7 @@ def controller_info(names_: Sequence[str], overrides: dict[str, dict] | None = N
 
     A name the registry does not know (a test's fake) is recorded as unknown.
     """
-    from controllers import registry
+    from swarm import registry
 
     info = {}
     for name in dict.fromkeys(names_):

@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit
 
-from controllers.api import OBS_CONC, OBS_CONC_BEARING, OBS_CONC_DISTANCE
+from swarm.controller import OBS_CONC, OBS_CONC_BEARING, OBS_CONC_DISTANCE
 from swarm.kernels.fixed import FIX_UNIT, fixed
 
 N_SECTORS = 5

@@ -41,7 +41,7 @@ import math
 
 from numba import njit
 
-from controllers.api import CMD_GRIP, GRIP_DROP, GRIP_PICK
+from swarm.controller import CMD_GRIP, GRIP_DROP, GRIP_PICK
 from swarm.kernels.collide import static_clearance
 from swarm.kernels.grid import puck_grid_insert, puck_grid_remove, pucks_around
 from swarm.kernels.kinematics import path_bound, path_line_roots, path_point, sigma_of_time

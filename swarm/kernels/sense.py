@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from controllers.api import (
+from swarm.controller import (
     CMD_SENSE,
     OBS_BLOCKED,
     OBS_CLUSTER_AHEAD,

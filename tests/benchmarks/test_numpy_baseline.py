@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 
 import swarm
 from benchmarks.numpy_baseline import NumpyWorld, run_steps
-from controllers import registry
-from controllers.api import (
+from swarm import registry
+from swarm.controller import (
     CMD_SIZE,
     GRIP_DROP,
     GRIP_KEEP,
@@ -170,7 +170,7 @@ def test_a_controller_run_gives_the_engine_loop_state(n):
     w = swarm.World(scen, 3)
     memory = np.ascontiguousarray(ctrl.init_memory(params, n))
     loop = compiled_advance(w.wp, w.robots, w.pucks, w.obst, w.pgrid, w.rgrid, w.scratch)
-    from controllers.api import params_to_array
+    from swarm.controller import params_to_array
     steps = 400
     done = loop(ctrl.decide, 0, steps, 3, w.wp, w.robots, w.pucks, w.obst, w.pgrid, w.rgrid,
                 w.scratch, memory, params_to_array(params), w.mask_ones)

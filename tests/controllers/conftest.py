@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers.api import (
+from swarm.controller import (
     CMD_SIZE,
     OBS_BLOCKED,
     OBS_CLUSTER_AHEAD,

@@ -4,10 +4,11 @@ import math
 
 import pytest
 
-from controllers import immune, registry
+from controllers import immune
 from controllers import immune_amygdala as ia
 from controllers import immune_amygdala_advisor as iaa
-from controllers.api import (
+from swarm import registry
+from swarm.controller import (
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers.api import (
+from swarm.controller import (
     CMD_GRIP,
     CMD_MODE,
     CMD_OMEGA,

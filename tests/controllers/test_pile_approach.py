@@ -12,7 +12,7 @@ import math
 import pytest
 
 import swarm
-from controllers.api import params_to_array
+from swarm.controller import params_to_array
 from swarm.run import World, own_memory, resolve_controller
 from swarm.step import compiled_advance
 

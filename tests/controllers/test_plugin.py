@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 import swarm
-from controllers import registry
-from controllers.api import check_controller
+from swarm import registry
+from swarm.controller import check_controller
 from tests import plugin_shim
 
 

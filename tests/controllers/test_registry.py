@@ -3,9 +3,10 @@
 import pytest
 
 import swarm
-from controllers import _amygdala, registry
-from controllers.api import check_controller
-from controllers.registry import UnknownControllerError
+from controllers import _amygdala
+from swarm import registry
+from swarm.controller import check_controller
+from swarm.registry import UnknownControllerError
 
 BUILTINS = ("random_walk", "concentration", "immune", "immune_amygdala",
             "immune_amygdala_advisor")

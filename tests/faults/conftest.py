@@ -36,7 +36,7 @@ def plugin_site(tmp_path_factory) -> Path:
 @pytest.fixture
 def plugins(plugin_site, monkeypatch):
     """The plugins visible here and in worker processes; the registry's cache cleared."""
-    from controllers import registry
+    from swarm import registry
 
     monkeypatch.syspath_prepend(str(plugin_site))
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
@@ -55,7 +55,7 @@ def _warm_caches() -> None:
     if _warm:
         return
     import swarm
-    from controllers import registry
+    from swarm import registry
 
     scen = swarm.apply_overrides(swarm.canonical_scenario(), ["time.limit_s=1"])
     swarm.run(scen, registry.get("good"), seed=0)

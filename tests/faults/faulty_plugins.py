@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from controllers.api import CMD_SIZE, DECIDE_SIG, Controller, PythonController
+from swarm.controller import CMD_SIZE, DECIDE_SIG, Controller, PythonController
 
 FAULT_ROBOT, FAULT_STEP = 1, 5
 

@@ -184,7 +184,7 @@ def test_every_study_has_a_group_scenario_for_animation(module, tmp_path):
 
 
 def test_cli_runs_the_real_engine_then_redraws_and_animates(tmp_path, capsys):
-    from controllers import registry
+    from swarm import registry
 
     out = tmp_path / "cc"
     if set(compare_controllers.METHODS) <= set(registry.names()):

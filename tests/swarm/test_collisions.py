@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers.api import CMD_MODE, CMD_SIZE, CMD_V, MODE_VELOCITY
+from swarm.controller import CMD_MODE, CMD_SIZE, CMD_V, MODE_VELOCITY
 from swarm.kernels.grip import EVENT_CLIPPED
 from tests.swarm.worlds import world
 

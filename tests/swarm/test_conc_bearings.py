@@ -10,7 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import swarm
-from controllers.api import OBS_CONC, OBS_CONC_BEARING, OBS_CONC_DISTANCE
+from swarm.controller import OBS_CONC, OBS_CONC_BEARING, OBS_CONC_DISTANCE
 from swarm.kernels.fixed import FIX_UNIT, check_fixed_point_range
 from swarm.run import World
 from tests.naive import sector_centroids_atan2, sector_counts_atan2

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import swarm
-from controllers.api import OBS_CONC
+from swarm.controller import OBS_CONC
 from swarm.run import World
 
 

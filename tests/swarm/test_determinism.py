@@ -9,7 +9,7 @@ import pytest
 
 import swarm
 from controllers import random_walk
-from controllers.api import PythonController
+from swarm.controller import PythonController
 from swarm.record import ARRAY_FIELDS
 
 SHORT = swarm.apply_overrides(swarm.Scenario(), ["time.limit_s=300", "time.record_every_s=10"])

@@ -5,7 +5,7 @@ import pytest
 from numba import njit
 
 import swarm
-from controllers.api import DECIDE_SIG, Controller, PythonController
+from swarm.controller import DECIDE_SIG, Controller, PythonController
 
 SHORT = swarm.apply_overrides(swarm.Scenario(), ["time.limit_s=30"])
 

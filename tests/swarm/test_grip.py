@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers.api import (
+from swarm.controller import (
     CMD_SIZE,
     GRIP_DROP,
     GRIP_KEEP,
@@ -252,7 +252,7 @@ def test_scoop_width_is_validated_against_puck_and_robot():
 
 def test_in_beckers_mode_pushed_pucks_count_in_the_clusters_where_they_lie():
     import swarm
-    from controllers.api import PythonController
+    from swarm.controller import PythonController
 
     class Straight(PythonController):
         name = "straight"

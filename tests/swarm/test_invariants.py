@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import swarm
-from controllers.api import GRIP_PICK, MODE_VELOCITY, PythonController
+from swarm.controller import GRIP_PICK, MODE_VELOCITY, PythonController
 from swarm.kernels.collide import obstacle_clearance
 from swarm.kernels.rng import uniform
 

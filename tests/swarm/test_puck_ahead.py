@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers.api import CMD_SIZE, MODE_VELOCITY, OBS_CLUSTER_AHEAD, OBS_PUCK_AHEAD
+from swarm.controller import CMD_SIZE, MODE_VELOCITY, OBS_CLUSTER_AHEAD, OBS_PUCK_AHEAD
 from tests.swarm.worlds import world
 
 R, r = 0.036, 0.015

@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import swarm
-from controllers.api import CMD_SIZE, GRIP_PICK, MODE_HEADING, OBS_THETA
+from swarm.controller import CMD_SIZE, GRIP_PICK, MODE_HEADING, OBS_THETA
 from swarm.kernels.collide import obstacle_clearance
 from swarm.scenario import Scenario, ScenarioError, build_scenario
 

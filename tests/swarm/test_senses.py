@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import swarm
-from controllers import registry
-from controllers.api import (
+from swarm import registry
+from swarm.controller import (
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,

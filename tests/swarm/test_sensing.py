@@ -6,7 +6,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import swarm
-from controllers.api import (
+from swarm.controller import (
     OBS_CLUSTER_AHEAD,
     OBS_CONC,
     OBS_GOAL_BEARING,

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from controllers.api import (
+from swarm.controller import (
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,
