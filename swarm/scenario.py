@@ -117,7 +117,7 @@ class Robots(_Section):
     start_poses: list[Annotated[list[float], Field(min_length=3, max_length=3)]] | None = Field(
         None, description="[[x, y, theta_rad], ...]; random poses when absent [seed]")
     placement_tries: int = Field(10_000, ge=1, le=MAX_PLACEMENT_TRIES,
-                                 description="tries per robot for a free pose")
+                                 description="tries per robot for a free pose [default]")
 
 
 class Time(_Section):
@@ -146,11 +146,12 @@ class Pucks(_Section):
     grid_rows: int = Field(7, ge=1, le=MAX_PUCKS, description="[seed]")
     grid_cols: int = Field(7, ge=1, le=MAX_PUCKS, description="[seed]")
     grid_spacing: float | None = Field(None, gt=0, description="m; default side/8 [default]")
-    count: int = Field(49, ge=0, le=MAX_PUCKS, description="pucks for the random layout")
+    count: int = Field(49, ge=0, le=MAX_PUCKS,
+                       description="pucks for the random layout [default]: as many as the grid")
     positions: list[Annotated[list[float], Field(min_length=2, max_length=2)]] | None = Field(
-        None, description="[[x, y], ...] for the custom layout")
+        None, description="[[x, y], ...] for the custom layout [option]")
     placement_tries: int = Field(10_000, ge=1, le=MAX_PLACEMENT_TRIES,
-                                 description="tries per puck (random layout)")
+                                 description="tries per puck (random layout) [default]")
     allow_overlap: bool = Field(
         False, description="custom layout: accept pucks closer than one diameter (they start "
         "on the floor, level 0, as hand-built test worlds need); false refuses them [default]")
@@ -194,7 +195,7 @@ class Gripper(_Section):
         "[seed]) or the robot's diameter (beckers [lit])")
     scoop_tolerance: float | None = Field(
         None, ge=0, description="older form of scoop_width, in puck radii off the axis "
-        "(scoop_width = 2 r (1 + tolerance)); give one of the two")
+        "(scoop_width = 2 r (1 + tolerance)); give one of the two [option]")
     ahead_angle_deg: float = Field(30.0, gt=0, lt=90.0,
                                    description="deg, puck-ahead cone [default]")
     ahead_reach: float = Field(1.0, gt=0, description="puck diameters beyond the gripper [default]")
@@ -205,8 +206,8 @@ class Tracking(_Section):
     k_x: float = Field(10.0, ge=0, description="1/s, Kanayama [lit]")
     k_y: float = Field(64.0, ge=0, description="1/m^2, Kanayama [lit]")
     k_theta: float = Field(16.0, ge=0, description="1/m, Kanayama [lit]")
-    max_lead_steps: float = Field(2.0, gt=0,
-                                  description="reference lead before re-anchoring, in v_max*dt")
+    max_lead_steps: float = Field(
+        2.0, gt=0, description="reference lead before re-anchoring, in v_max*dt [default]")
 
 
 class Clusters(_Section):
@@ -258,8 +259,9 @@ class Scenario(_Section):
     gripper: Gripper = Gripper()
     tracking: Tracking = Tracking()
     clusters: Clusters = Clusters()
-    goal: Goal | None = None
-    obstacles: list[Obstacle] = Field([], max_length=MAX_OBSTACLES)
+    goal: Goal | None = Field(None, description="a goal region, for navigation tasks [option]")
+    obstacles: list[Obstacle] = Field([], max_length=MAX_OBSTACLES,
+                                      description="circles and rectangles [option]")
     engine: Engine = Engine()
 
     @model_validator(mode="after")

@@ -90,3 +90,24 @@ def test_random_start_poses_do_not_overlap_and_depend_on_the_seed():
     np.fill_diagonal(d, 1.0)
     assert d.min() >= 2 * s.robots.radius
     assert not np.array_equal(a, b)
+
+
+def test_every_scenario_field_says_where_its_default_comes_from():
+    """Each field's description carries a provenance tag: [seed], [lit], [default] or [option]."""
+    import re
+
+    from pydantic import BaseModel
+
+    untagged = []
+
+    def walk(model: type[BaseModel], prefix: str) -> None:
+        for name, field in model.model_fields.items():
+            ann = field.annotation
+            if isinstance(ann, type) and issubclass(ann, BaseModel):
+                walk(ann, f"{prefix}{name}.")
+            elif name != "name" and not re.search(r"\[(seed|lit|default|option)[]:,]",
+                                                  field.description or ""):
+                untagged.append(prefix + name)
+
+    walk(swarm.Scenario, "")
+    assert untagged == []
