@@ -10,13 +10,16 @@ its wall-clock limit (``swarm.worker``).
 Results never depend on the executor: a task is a pure function of its
 arguments (seeds included), so serial, process and Dask runs agree bit for bit.
 ``fn`` must be importable by name (a module-level function) for the process
-and Dask executors.
+and Dask executors; one defined in a module run with ``python -m`` is sent by
+that module's importable name (``importable``), not as ``__main__``.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
+import sys
 import threading
 import time
 import traceback
@@ -67,6 +70,24 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def importable(fn: Callable[[Any], Any]) -> Callable[[Any], Any]:
+    """``fn``, or the same function reached through its module's importable name.
+
+    A worker process cannot unpickle ``__main__.f``: its ``__main__`` is the
+    worker, not the script. When the script was run with ``python -m pkg.mod``,
+    ``f`` is also ``pkg.mod.f``, which any worker can import.
+    """
+    if getattr(fn, "__module__", None) != "__main__":
+        return fn
+    spec = getattr(sys.modules["__main__"], "__spec__", None)
+    if spec is None or not spec.name or spec.name == "__main__":
+        return fn   # a plain script: only the serial executor can run its functions
+    found = importlib.import_module(spec.name)
+    for part in fn.__qualname__.split("."):
+        found = getattr(found, part)
+    return found
+
+
 def check_executor(executor: str, workers: int | None) -> None:
     """Refuse an unknown executor or a non-positive worker count."""
     if executor not in EXECUTORS:
@@ -108,6 +129,7 @@ def map_tasks(
             return
         workers = 1
     n = workers or default_workers()
+    fn = importable(fn)
     if executor == "dask":
         yield from _map_dask(fn, indexed, n, scheduler, timeout)
     else:
