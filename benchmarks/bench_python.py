@@ -44,7 +44,9 @@ import numpy as np  # noqa: E402
 
 import swarm  # noqa: E402
 from controllers import random_walk  # noqa: E402
-from controllers.api import (  # noqa: E402
+from controllers.random_walk_numpy import CONTROLLER as RW_NUMPY  # noqa: E402
+from swarm.batch import BatchController, BatchStepper, batch_advance, is_batch  # noqa: E402
+from swarm.controller import (  # noqa: E402
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,
@@ -55,8 +57,6 @@ from controllers.api import (  # noqa: E402
     PythonController,
     params_to_array,
 )
-from controllers.random_walk_numpy import CONTROLLER as RW_NUMPY  # noqa: E402
-from swarm.batch import BatchController, BatchStepper, batch_advance, is_batch  # noqa: E402
 from swarm.params import steps_per  # noqa: E402
 from swarm.run import senses_of  # noqa: E402
 from swarm.step import STATUS_FAULT, STATUS_OK, compiled_advance, python_advance  # noqa: E402

@@ -22,7 +22,7 @@ import numpy as np
 
 from controllers import _motion as mo
 from controllers import random_walk as rw
-from controllers.api import (
+from swarm.controller import (
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,
@@ -42,8 +42,8 @@ from controllers.api import (
     OBS_OMEGA_MAX,
     OBS_PUCK_AHEAD,
     OBS_THETA,
+    BatchController,
 )
-from swarm.batch import BatchController
 from swarm.kernels import rng
 
 _PI = math.pi

@@ -20,13 +20,19 @@ the same decisions give identical runs (``random_walk_numpy``, tested).
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple
+from typing import Any
 
 import numba
 import numpy as np
 from numba import njit, types
 
-from controllers.api import CMD_SENSE, DECIDE_SIG, OPTIONAL_SENSES, Controller
+from swarm.controller import (
+    CMD_SENSE,
+    DECIDE_SIG,
+    OPTIONAL_SENSES,
+    BatchController,
+    is_batch,
+)
 from swarm.kernels.grip import grip_all
 from swarm.kernels.sense import sense_all
 from swarm.step import (
@@ -38,45 +44,6 @@ from swarm.step import (
     move_all,
     track_all,
 )
-
-
-class BatchController:
-    """Base for a controller that decides for every robot at once (NumPy, JAX, ...).
-
-    Subclass it, set ``name``, ``description`` and ``Params``, and implement
-    ``decide_batch(obs, memory, params, seed, step, out)``: ``obs`` (n, OBS_SIZE)
-    read only, ``memory`` (n, n_memory) yours, ``params`` the flat parameter
-    array, ``out`` (n, CMD_SIZE) pre-filled with NaN and ``out[:, CMD_SENSE]``
-    with the declared senses; write every robot's command row in place. Random
-    draws: ``swarm.kernels.rng.uniform_array`` (the engine's counter-based RNG
-    over arrays, equal to the compiled ``rng.uniform``).
-    """
-
-    name: str = "batch"
-    description: str = ""
-    Params: type = NamedTuple("NoParams", [])
-    compiled = False
-    batch = True
-    senses: frozenset = OPTIONAL_SENSES   # optional senses decide_batch reads
-
-    def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
-        return np.zeros((n_robots, 1))
-
-    def validate(self, params: Any) -> None:
-        return None
-
-    def make_params(self, **overrides: Any) -> Any:
-        return Controller.make_params(self, **overrides)  # type: ignore[arg-type]
-
-    def decide_batch(self, obs: np.ndarray, memory: np.ndarray, params: np.ndarray,
-                     seed: int, step: int, out: np.ndarray) -> None:
-        raise NotImplementedError
-
-
-def is_batch(ctrl: Any) -> bool:
-    """Whether ``ctrl`` is a batch controller (it has ``decide_batch`` and says so)."""
-    return bool(getattr(ctrl, "batch", False)) and hasattr(ctrl, "decide_batch")
-
 
 # ---- the compiled stages -------------------------------------------------------------
 

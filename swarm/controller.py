@@ -7,6 +7,11 @@ constants below, so a compiled controller can be handed to the compiled step
 loop as a first-class function of one fixed signature (``DECIDE_SIG``): one
 cached loop then serves every controller, plugins included.
 
+A batch controller (``BatchController``) instead decides for every robot in
+one call, ``decide_batch(obs, memory, params, seed, step, out)`` over the
+``(n, OBS_SIZE)`` observation rows and ``(n, CMD_SIZE)`` command rows, with NumPy
+or any array library; ``swarm.batch`` runs it between the compiled stages.
+
 ``decide(obs, memory, params, seed, robot, step, out)``
 
 - ``obs``     (OBS_SIZE,)   what the robot senses (layout below), read only
@@ -218,6 +223,45 @@ class PythonController:
         raise NotImplementedError
 
 
+class BatchController:
+    """Base for a controller that decides for every robot at once (NumPy, JAX, ...).
+
+    Subclass it, set ``name``, ``description`` and ``Params``, and implement
+    ``decide_batch(obs, memory, params, seed, step, out)``: ``obs`` (n, OBS_SIZE)
+    read only, ``memory`` (n, n_memory) yours, ``params`` the flat parameter array,
+    ``out`` (n, CMD_SIZE) pre-filled with NaN and ``out[:, CMD_SENSE]`` with the
+    declared senses; write every robot's command row in place. The engine calls it
+    once per step between compiled stages (``swarm.batch``). Random draws:
+    ``swarm.kernels.rng.uniform_array`` (the counter-based RNG over arrays, equal
+    to the compiled ``rng.uniform`` element for element).
+    """
+
+    name: str = "batch"
+    description: str = ""
+    Params: type = NamedTuple("NoParams", [])
+    compiled = False
+    batch = True
+    senses: frozenset = OPTIONAL_SENSES   # optional senses decide_batch reads
+
+    def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
+        return np.zeros((n_robots, 1))
+
+    def validate(self, params: Any) -> None:
+        return None
+
+    def make_params(self, **overrides: Any) -> Any:
+        return Controller.make_params(self, **overrides)  # type: ignore[arg-type]
+
+    def decide_batch(self, obs: np.ndarray, memory: np.ndarray, params: np.ndarray,
+                     seed: int, step: int, out: np.ndarray) -> None:
+        raise NotImplementedError
+
+
+def is_batch(ctrl: Any) -> bool:
+    """Whether ``ctrl`` is a batch controller (it has ``decide_batch`` and says so)."""
+    return bool(getattr(ctrl, "batch", False)) and hasattr(ctrl, "decide_batch")
+
+
 def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int = 7) -> None:
     """Conformance checks a plugin author runs (shapes, finiteness, determinism).
 
@@ -241,6 +285,15 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
     senses = check_senses(ctrl.name, getattr(ctrl, "senses", OPTIONAL_SENSES))
     declared = sense_mask(senses)
 
+    def decide_rows(obs, memory, p, seed, step, out) -> None:  # noqa: ANN001
+        """Every robot's decision of one step: one ``decide_batch``, or ``decide`` robot
+        by robot in index order (each reads only its own rows)."""
+        if is_batch(ctrl):
+            ctrl.decide_batch(obs, memory, p, seed, step, out)
+            return
+        for r in range(obs.shape[0]):
+            ctrl.decide(obs[r], memory[r], p, seed, r, step, out[r])
+
     def one_pass(honour_requests: bool) -> tuple[np.ndarray, np.ndarray]:
         """Every step's commands and the final memory; with ``honour_requests`` the
         concentration slots read 0 whenever the engine would not compute them (not
@@ -250,33 +303,35 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
             raise AssertionError(f"{ctrl.name}: init_memory must return (n_robots, n_memory), "
                                  f"got shape {memory.shape}")
         outs = np.empty((n_steps, n_robots, CMD_SIZE))
-        obs = np.zeros(OBS_SIZE)
-        out = np.empty(CMD_SIZE)
+        obs = np.zeros((n_robots, OBS_SIZE))
+        out = np.empty((n_robots, CMD_SIZE))
         wanted = np.full(n_robots, declared)   # step 0: every declared sense
         for step in range(n_steps):
             for r in range(n_robots):
-                _synthetic_obs(obs, seed, r, step, rng)
+                _synthetic_obs(obs[r], seed, r, step, rng)
                 if honour_requests and not int(declared) & int(wanted[r]) & SENSE_BIT_CONCENTRATION:
-                    obs[OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
-                    obs[OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS] = 0.0
-                    obs[OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS] = 0.0
-                out[:] = np.nan
-                out[CMD_SENSE] = declared   # as the engine does before every call
-                ctrl.decide(obs, memory[r], p, seed, r, step, out)
-                if not np.all(np.isfinite(out)):
+                    obs[r, OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
+                    obs[r, OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS] = 0.0
+                    obs[r, OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS] = 0.0
+            out[:] = np.nan
+            out[:, CMD_SENSE] = declared   # as the engine does before every call
+            decide_rows(obs, memory, p, seed, step, out)
+            for r in range(n_robots):
+                row = out[r]
+                if not np.all(np.isfinite(row)):
                     raise AssertionError(f"{ctrl.name}: out not finite at robot {r}, step {step}: "
-                                         f"{out.tolist()}")
-                if out[CMD_MODE] not in (MODE_HEADING, MODE_VELOCITY):
-                    raise AssertionError(f"{ctrl.name}: out[CMD_MODE]={out[CMD_MODE]} is not "
+                                         f"{row.tolist()}")
+                if row[CMD_MODE] not in (MODE_HEADING, MODE_VELOCITY):
+                    raise AssertionError(f"{ctrl.name}: out[CMD_MODE]={row[CMD_MODE]} is not "
                                          "MODE_HEADING or MODE_VELOCITY")
-                if out[CMD_GRIP] not in (GRIP_KEEP, GRIP_PICK, GRIP_DROP):
-                    raise AssertionError(f"{ctrl.name}: out[CMD_GRIP]={out[CMD_GRIP]} is not "
+                if row[CMD_GRIP] not in (GRIP_KEEP, GRIP_PICK, GRIP_DROP):
+                    raise AssertionError(f"{ctrl.name}: out[CMD_GRIP]={row[CMD_GRIP]} is not "
                                          "GRIP_KEEP, GRIP_PICK or GRIP_DROP")
-                if out[CMD_SENSE] not in range(SENSE_ALL + 1):
-                    raise AssertionError(f"{ctrl.name}: out[CMD_SENSE]={out[CMD_SENSE]} is not a "
+                if row[CMD_SENSE] not in range(SENSE_ALL + 1):
+                    raise AssertionError(f"{ctrl.name}: out[CMD_SENSE]={row[CMD_SENSE]} is not a "
                                          f"mask of SENSE_BITS (a whole number in [0, {SENSE_ALL}])")
-                wanted[r] = out[CMD_SENSE]
-                outs[step, r] = out
+                wanted[r] = row[CMD_SENSE]
+            outs[step] = out
             if not np.all(np.isfinite(memory)):
                 raise AssertionError(f"{ctrl.name}: memory not finite after step {step}")
         return outs, memory
@@ -291,7 +346,8 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
                "senses") if SENSE_CONCENTRATION not in senses else \
             ("at a step its previous command did not request it for (out[CMD_SENSE]); keep "
              "its bit set when the next step may read it")
-        raise AssertionError(f"{ctrl.name}: decide reads concentration, {why}")
+        raise AssertionError(f"{ctrl.name}: {'decide_batch' if is_batch(ctrl) else 'decide'} "
+                             f"reads concentration, {why}")
 
 
 def bounds_checked_decide(ctrl: Any) -> Any:
@@ -300,7 +356,7 @@ def bounds_checked_decide(ctrl: Any) -> Any:
     memory); None for a Python controller (Python checks every index itself). The
     helpers it calls keep their own compilation; set ``NUMBA_BOUNDSCHECK=1`` before
     starting Python to check those too."""
-    py_func = getattr(ctrl.decide, "py_func", None)
+    py_func = getattr(getattr(ctrl, "decide", None), "py_func", None)
     if not getattr(ctrl, "compiled", True) or py_func is None:
         return None
     from numba import njit

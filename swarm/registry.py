@@ -21,6 +21,7 @@ BUILTIN = {
     "immune": "controllers.immune:CONTROLLER",
     "immune_amygdala": "controllers.immune_amygdala:CONTROLLER",
     "immune_amygdala_advisor": "controllers.immune_amygdala_advisor:CONTROLLER",
+    "random_walk_numpy": "controllers.random_walk_numpy:CONTROLLER",   # a batch controller
 }
 
 _loaded: dict[str, Any] = {}
@@ -78,8 +79,9 @@ def _load_plugin(ep: Any) -> Any:
         ctrl = ep.load()
     except Exception as exc:  # noqa: BLE001 - any import-time failure of foreign code
         raise PluginError(f"{where} failed to load: {type(exc).__name__}: {exc}") from exc
-    missing = [a for a in ("name", "decide", "init_memory", "make_params")
-               if not hasattr(ctrl, a)]
+    missing = [a for a in ("name", "init_memory", "make_params") if not hasattr(ctrl, a)]
+    if not (hasattr(ctrl, "decide") or hasattr(ctrl, "decide_batch")):
+        missing.append("decide (or decide_batch)")
     if missing:
         raise PluginError(f"{where} is not a controller: it lacks {', '.join(missing)} "
                           "(see docs/plugins.md)")

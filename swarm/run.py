@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from swarm import registry
+from swarm.batch import BatchStepper, batch_advance, is_batch
 from swarm.controller import (
     CMD_SENSE,
     CMD_SIZE,
@@ -30,7 +31,6 @@ from swarm.controller import (
     check_senses,
     params_to_array,
 )
-from swarm.batch import BatchStepper, batch_advance, is_batch
 from swarm.kernels.clusters import label_clusters
 from swarm.kernels.fixed import check_fixed_point_range
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
@@ -218,7 +218,7 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     """Simulate until the pucks form one cluster, the goal is reached, or time runs out.
 
     ``controller`` is a registered name or a controller object (compiled
-    ``Controller`` or ``PythonController``); ``controller_params`` a dict of
+    ``Controller``, ``PythonController`` or ``BatchController``); ``controller_params`` a dict of
     overrides or a ``Params`` instance. Raises ``ControllerError`` when the
     controller faults, with the controller, robot and step.
     """

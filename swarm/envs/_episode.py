@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.api import OPTIONAL_SENSES
+from swarm.controller import OPTIONAL_SENSES
 from swarm.envs.sim import ACTION_MODES, ForagingSim, Rewards, action_bounds, observation_bounds
 from swarm.run import SEED_LIMIT
 from swarm.scenario import Scenario

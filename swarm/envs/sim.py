@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from controllers.api import (
+from swarm.batch import BatchStepper
+from swarm.controller import (
     CMD_GRIP,
     CMD_HEADING,
     CMD_MODE,
@@ -49,7 +50,6 @@ from controllers.api import (
     OBS_Y,
     OPTIONAL_SENSES,
 )
-from swarm.batch import BatchStepper
 from swarm.params import MODE_BECKERS
 from swarm.run import ControllerError, World
 from swarm.scenario import Scenario

@@ -8,8 +8,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from controllers.api import params_to_array
 from swarm.batch import as_batch
+from swarm.controller import params_to_array
 from swarm.envs._episode import RENDER_MODES, Episodes
 from swarm.envs.sim import actions_to_commands
 from swarm.run import ControllerError, resolve_controller, resolve_params

@@ -9,11 +9,11 @@ from swarm.controller import check_controller
 from swarm.registry import UnknownControllerError
 
 BUILTINS = ("random_walk", "concentration", "immune", "immune_amygdala",
-            "immune_amygdala_advisor")
+            "immune_amygdala_advisor", "random_walk_numpy")
 
 
 def test_builtins_are_listed_first():
-    assert tuple(registry.names()[:5]) == BUILTINS
+    assert tuple(registry.names()[:len(BUILTINS)]) == BUILTINS
 
 
 @pytest.mark.parametrize("name", BUILTINS)
@@ -61,3 +61,15 @@ def test_emotional_params_extend_the_immune_layout():
     assert adv.decay == immune.Params().decay and adv.gamma_high == 0.8
     with pytest.raises(ValueError, match="defined twice"):
         _amygdala.extend_params("X", immune.Params, immune.Params)
+
+
+def test_a_batch_controller_loads_from_an_entry_point_and_a_non_controller_does_not():
+    from importlib.metadata import EntryPoint
+
+    from swarm.registry import GROUP, PluginError, _load_plugin
+
+    ep = EntryPoint("numpy_walk", "controllers.random_walk_numpy:CONTROLLER", GROUP)
+    assert _load_plugin(ep).name == "random_walk_numpy"
+    bad = EntryPoint("not_one", "controllers.random_walk:Params", GROUP)
+    with pytest.raises(PluginError, match=r"lacks .*decide \(or decide_batch\)"):
+        _load_plugin(bad)

@@ -8,10 +8,10 @@ import pytest
 
 import swarm
 from controllers import random_walk
-from controllers.api import CMD_GRIP, CMD_HEADING, CMD_MODE, CMD_SPEED, OBS_THETA
 from controllers.random_walk_numpy import CONTROLLER as RW_NUMPY
 from controllers.random_walk_numpy import wrap_angle
 from swarm.batch import BatchController, check_all
+from swarm.controller import CMD_GRIP, CMD_HEADING, CMD_MODE, CMD_SPEED, OBS_THETA
 from swarm.kernels import rng
 from swarm.kernels.kinematics import wrap_angle as wrap_angle_compiled
 from tests.swarm.test_determinism import digest

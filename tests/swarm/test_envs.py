@@ -17,8 +17,8 @@ from pettingzoo.test import parallel_api_test  # noqa: E402
 
 import swarm  # noqa: E402
 from controllers import random_walk  # noqa: E402
-from controllers.api import CMD_SIZE, params_to_array  # noqa: E402
 from swarm.batch import as_batch  # noqa: E402
+from swarm.controller import CMD_SIZE, params_to_array  # noqa: E402
 from swarm.envs import ENV_ID, ForagingEnv, ForagingParallelEnv  # noqa: E402
 
 SMALL = swarm.apply_overrides(swarm.Scenario(), ["robots.count=3"])
