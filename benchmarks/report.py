@@ -140,6 +140,14 @@ def render_python(bench: dict) -> str:
         f"{all(p['batch_equals_compiled'])} |" for p in bench["points"])
     by_n = {p["robots"]: p for p in bench["points"]}
     t, met = bench["targets"], bench["met"]
+
+    def step_us(p: dict, k: str) -> float:   # CPU microseconds per step of the world
+        return p["robots"] / p[k]["median_robot_steps_per_cpu_s"] * 1e6
+
+    costs = "; ".join(
+        f"{p['robots']:,} robots: compiled {step_us(p, 'compiled'):,.0f}, batch floor "
+        f"{step_us(p, 'batch_floor'):,.0f}, NumPy batch {step_us(p, 'batch_numpy'):,.0f}"
+        for p in bench["points"])
     yes = {True: "yes", False: "**no**"}
     return f"""
 ## Python controllers (`bench_python.json`)
@@ -155,11 +163,21 @@ numbers).
 |---:|---:|---:|---:|---:|---:|---:|---:|---|
 {rows}
 
-| target (issue 15) | measured | met? |
+| target | measured | met? |
 |---|---|---|
 | NumPy batch >= {t['batch_numpy_at_100']:,.0f} robot-steps/s at 100 robots | {by_n[100]['batch_numpy']['median_robot_steps_per_cpu_s']:,.0f} | {yes[met['batch_numpy_at_100']]} |
 | NumPy batch >= {t['batch_numpy_at_1000']:,.0f} robot-steps/s at 1,000 robots | {by_n[1000]['batch_numpy']['median_robot_steps_per_cpu_s']:,.0f} | {yes[met['batch_numpy_at_1000']]} |
 | NumPy batch >= {t['batch_over_per_robot_at_100']:.0f}x the per-robot Python path at 100 robots | {by_n[100]['batch_over_per_robot']:.1f}x | {yes[met['batch_over_per_robot_at_100']]} |
+
+Where the time goes, CPU microseconds per step: {costs}. The batch path's own cost is the
+floor's excess over the compiled loop at 2 robots (two entry-point calls a step,
+`swarm/batch.py`; through numba's dispatcher each would cost tens of microseconds more, for
+resolving the types of the world's structs); the floor's robots drive other paths than
+random_walk's, so at more robots the columns differ by dynamics too. The rest of the NumPy
+batch's cost is `decide_batch`: several dozen NumPy calls a step for random_walk's rules
+(more in steps where robots put down, turn or wander), each costing about the same whatever
+the number of robots. So the batch path gains on the per-robot one as robots are added, and
+its cost per robot-step falls towards the compiled one's.
 """
 
 
