@@ -304,7 +304,7 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
                                  f"got shape {memory.shape}")
         outs = np.empty((n_steps, n_robots, CMD_SIZE))
         obs = np.zeros((n_robots, OBS_SIZE))
-        out = np.empty((n_robots, CMD_SIZE))
+        cmds = np.empty((n_robots, CMD_SIZE))
         wanted = np.full(n_robots, declared)   # step 0: every declared sense
         for step in range(n_steps):
             for r in range(n_robots):
@@ -313,25 +313,25 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
                     obs[r, OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
                     obs[r, OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS] = 0.0
                     obs[r, OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS] = 0.0
-            out[:] = np.nan
-            out[:, CMD_SENSE] = declared   # as the engine does before every call
-            decide_rows(obs, memory, p, seed, step, out)
+            cmds[:] = np.nan
+            cmds[:, CMD_SENSE] = declared   # as the engine does before every call
+            decide_rows(obs, memory, p, seed, step, cmds)
             for r in range(n_robots):
-                row = out[r]
-                if not np.all(np.isfinite(row)):
+                out = cmds[r]
+                if not np.all(np.isfinite(out)):
                     raise AssertionError(f"{ctrl.name}: out not finite at robot {r}, step {step}: "
-                                         f"{row.tolist()}")
-                if row[CMD_MODE] not in (MODE_HEADING, MODE_VELOCITY):
-                    raise AssertionError(f"{ctrl.name}: out[CMD_MODE]={row[CMD_MODE]} is not "
+                                         f"{out.tolist()}")
+                if out[CMD_MODE] not in (MODE_HEADING, MODE_VELOCITY):
+                    raise AssertionError(f"{ctrl.name}: out[CMD_MODE]={out[CMD_MODE]} is not "
                                          "MODE_HEADING or MODE_VELOCITY")
-                if row[CMD_GRIP] not in (GRIP_KEEP, GRIP_PICK, GRIP_DROP):
-                    raise AssertionError(f"{ctrl.name}: out[CMD_GRIP]={row[CMD_GRIP]} is not "
+                if out[CMD_GRIP] not in (GRIP_KEEP, GRIP_PICK, GRIP_DROP):
+                    raise AssertionError(f"{ctrl.name}: out[CMD_GRIP]={out[CMD_GRIP]} is not "
                                          "GRIP_KEEP, GRIP_PICK or GRIP_DROP")
-                if row[CMD_SENSE] not in range(SENSE_ALL + 1):
-                    raise AssertionError(f"{ctrl.name}: out[CMD_SENSE]={row[CMD_SENSE]} is not a "
+                if out[CMD_SENSE] not in range(SENSE_ALL + 1):
+                    raise AssertionError(f"{ctrl.name}: out[CMD_SENSE]={out[CMD_SENSE]} is not a "
                                          f"mask of SENSE_BITS (a whole number in [0, {SENSE_ALL}])")
-                wanted[r] = row[CMD_SENSE]
-            outs[step] = out
+                wanted[r] = out[CMD_SENSE]
+            outs[step] = cmds
             if not np.all(np.isfinite(memory)):
                 raise AssertionError(f"{ctrl.name}: memory not finite after step {step}")
         return outs, memory
