@@ -171,12 +171,22 @@ ROWS_SIG = types.void(types.FunctionType(DECIDE_SIG), types.float64[:, ::1],
                       types.float64[:, ::1], types.int64)
 
 
-@njit(ROWS_SIG, cache=True, _nrt=False)
-def decide_rows(decide, obs, memory, params, seed, step, out, skip):
+def _decide_rows_py(decide, obs, memory, params, seed, step, out, skip):  # noqa: ANN001
     """A compiled ``decide`` for every robot in index order but ``skip`` (-1: none)."""
     for i in range(obs.shape[0]):
         if i != skip:
             decide(obs[i], memory[i], params, seed, i, step, out[i])
+
+
+_rows: list = []
+
+
+def decide_rows(*args: Any) -> None:
+    """``_decide_rows_py`` compiled for ``ROWS_SIG`` on first use (not at import: loading
+    it from the cache would add to every ``import swarm``)."""
+    if not _rows:
+        _rows.append(njit(ROWS_SIG, cache=True, _nrt=False)(_decide_rows_py))
+    _rows[0](*args)
 
 
 class RowsAsBatch(BatchController):
