@@ -238,6 +238,7 @@ class Rewards:
         if self.kind == "towards_largest":
             self.target = sim.largest_xy.copy()
             self.in_largest = self._largest_members(sim)
+            self.held = w.robots.held.copy()
             self.dist = self._held_distances(sim)
 
     def _largest_members(self, sim: ForagingSim) -> np.ndarray:
@@ -264,6 +265,7 @@ class Rewards:
         n = sim.n
         if self.kind == "towards_largest":
             now = self._held_distances(sim)
+            now[sim.world.robots.held != self.held] = np.nan   # a slot's puck changed
             gain = np.nan_to_num(self.dist - now, nan=0.0).sum(axis=1)
             return np.full(n, gain.sum()) if self.shared else gain
         team = float(sim.largest - self.largest) if self.kind == "largest_cluster" \
