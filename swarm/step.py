@@ -32,11 +32,12 @@ another stage writes in the same step except through this order.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
 from numba import njit, types
+from numba.core.dispatcher import Dispatcher
 
 from controllers.api import (
     CMD_GRIP,
@@ -313,15 +314,85 @@ def _loop_signature(wp: WorldParams, robots: Robots, pucks: Pucks, obst: Obstacl
                        types.int64[::1])
 
 
+class _Addresses(NamedTuple):
+    """What numba's first-class function unboxing reads from a compile result."""
+
+    fndesc: Any
+    library: Any
+
+
+class _FixedAddress(NamedTuple):
+    address: int
+
+    def get_pointer_to_function(self, name: str) -> int:
+        return self.address
+
+
+class BoundDecide:
+    """A compiled ``decide`` as the loop's first-class function argument, its two machine
+    addresses (the C wrapper and the native entry, which propagates exceptions) looked up
+    once.
+
+    Passed the dispatcher itself, numba looks both up through Python at every call of
+    the loop (hashing the signature's types twice): about 100-200 us per call, i.e. per
+    record interval, which was the largest single cost of a canonical run. numba's
+    unboxing asks an argument for ``__wrapper_address__()`` and, if it is a
+    ``Dispatcher``, for ``get_compile_result(sig)`` (for the native entry); this object
+    answers both from the addresses of the dispatcher's own ``DECIDE_SIG`` overload, so
+    the loop calls exactly the code it would call with the dispatcher (tested).
+    """
+
+    def __init__(self, dispatcher: Any) -> None:
+        cres = dispatcher.get_compile_result(DECIDE_SIG)
+        self.dispatcher = dispatcher   # keeps the machine code alive
+        lib = cres.library
+        self._c_addr = lib.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
+        self._jit = _Addresses(cres.fndesc, _FixedAddress(
+            lib.get_pointer_to_function(cres.fndesc.llvm_func_name)))
+
+    @property
+    def __class__(self):  # noqa: D105 - numba takes the native entry only from a Dispatcher
+        return Dispatcher
+
+    def __wrapper_address__(self) -> int:
+        return self._c_addr
+
+    def get_compile_result(self, sig: Any) -> _Addresses:
+        return self._jit
+
+
+class CompiledLoop:
+    """The compiled loop of one argument signature, called like ``_advance_py``.
+
+    Calls the machine code's entry point directly (the signature is fixed, so numba's
+    type dispatch per call is skipped) with ``decide`` as a ``BoundDecide`` (made once
+    per dispatcher).
+    """
+
+    def __init__(self, dispatcher: Any, sig: types.Signature) -> None:
+        self.dispatcher = dispatcher
+        self.entry = dispatcher.overloads[sig.args].entry_point
+        self._bound: dict[int, BoundDecide] = {}
+
+    def bind(self, decide: Any) -> BoundDecide:
+        b = self._bound.get(id(decide))
+        if b is None or b.dispatcher is not decide:
+            b = self._bound[id(decide)] = BoundDecide(decide)
+        return b
+
+    def __call__(self, decide: Any, *args: Any) -> int:
+        return self.entry(self.bind(decide), *args)
+
+
 _compiled: dict = {}
 
 
-def compiled_advance(wp, robots, pucks, obst, pgrid, rgrid, scratch):
+def compiled_advance(wp, robots, pucks, obst, pgrid, rgrid, scratch) -> CompiledLoop:
     """The machine-code loop for these argument types (compiled once, cached on disk)."""
     sig = _loop_signature(wp, robots, pucks, obst, pgrid, rgrid, scratch)
     fn = _compiled.get(sig)
     if fn is None:
-        fn = njit(sig, cache=True, _nrt=False)(_advance_py)
+        fn = CompiledLoop(njit(sig, cache=True, _nrt=False)(_advance_py), sig)
         _compiled[sig] = fn
     return fn
 
