@@ -6,8 +6,10 @@
 For every built-in controller, a few seeds and three scenarios (the canonical task, a crowded
 arena with 12 robots, and the Beckers 1994 scenario), one sha256 over everything a run
 returns that the world computed: the record arrays (poses, puck positions, levels, holders,
-cluster labels, counts), the event counters, path lengths, minimum clearances and the
-number of steps. Short time limits keep the whole set to about a minute.
+cluster labels, counts), the event counters (not the puck grid's growths, a property of
+the grid), path lengths, minimum clearances and the number of steps. The committed
+``benchmarks/results/run_digests.json`` holds the digests of the engine before the speed
+work (computed by this script on that code). Short time limits keep the whole set to about a minute.
 """
 
 from __future__ import annotations
@@ -47,7 +49,9 @@ def run_digest(res: swarm.RunResult) -> str:
     h = hashlib.sha256()
     for f in ARRAY_FIELDS:
         h.update(np.ascontiguousarray(getattr(res.records, f)).tobytes())
-    h.update(json.dumps(res.events, sort_keys=True).encode())
+    # the grid's growths are a fact of the grid (derived data), not of the world
+    events = {k: v for k, v in res.events.items() if k != "puck_grid_growths"}
+    h.update(json.dumps(events, sort_keys=True).encode())
     h.update(np.ascontiguousarray(res.path_length).tobytes())
     h.update(np.ascontiguousarray(res.min_clearance).tobytes())
     h.update(str(res.n_steps).encode())

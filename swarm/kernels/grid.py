@@ -22,6 +22,14 @@ from numba import njit
 
 from swarm.kernels.fixed import fixed
 
+#: The puck grid has at least this many cells (unless its cells would be narrower than the
+#: minimum side): sized to one cell per puck, a small world's grid is coarse (7 x 7 cells of
+#: 0.21 m for the canonical 49 pucks) and a pile fills one cell, so every query near a pile
+#: tests every puck of it. 4,096 cells give the canonical arena its finest grid (25 x 25 of
+#: 0.06 m); larger worlds have about one cell per puck anyway. Any grid gives the same
+#: results (queries are exact; ties are broken by puck index).
+PUCK_GRID_MIN_CELLS = 4096
+
 
 class PuckGrid(NamedTuple):
     counts: np.ndarray   # (n_cells,) int32, pucks in each cell
@@ -68,7 +76,7 @@ def grid_shape(width: float, height: float, cell: float, n_items: int | None = N
 def make_puck_grid(width: float, height: float, min_cell: float, n_pucks: int,
                    capacity: int, keep_sorted: bool = False) -> PuckGrid:
     """An empty grid; ``keep_sorted`` allocates the cell-ordered copy of positions."""
-    nx, ny = grid_shape(width, height, min_cell, n_pucks)
+    nx, ny = grid_shape(width, height, min_cell, max(n_pucks, PUCK_GRID_MIN_CELLS))
     cell = max(width / nx, height / ny)
     # int32 indices and counts: half the memory of int64, ample for 2**31 pucks
     return PuckGrid(np.zeros(nx * ny, np.int32), np.full((nx * ny, capacity), -1, np.int32),
