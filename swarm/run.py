@@ -17,6 +17,7 @@ import time
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
+import numba
 import numpy as np
 
 from controllers import registry
@@ -48,6 +49,7 @@ from swarm.step import (
     Scratch,
     build_robot_grid,
     compiled_advance,
+    make_thread_scratch,
     move_all,
     python_advance,
     track_all,
@@ -62,8 +64,6 @@ class ControllerError(RuntimeError):
 
 
 def versions() -> dict[str, str]:
-    import numba
-
     try:
         own = version("swarm-foraging")
     except PackageNotFoundError:  # pragma: no cover - running from a source tree
@@ -200,6 +200,11 @@ class World:
         return n_clusters, n_held
 
 
+def run_threads(scenario: Scenario) -> int:
+    """Threads a run uses: ``engine.threads``, at most the cores numba may use."""
+    return max(1, min(scenario.engine.threads, numba.config.NUMBA_NUM_THREADS))
+
+
 def check_memory(name: str, memory: np.ndarray, step: int, dt: float) -> None:
     """Raise ``ControllerError`` if a controller's memory holds a NaN or an infinity
     (checked at every record after the first step: a cheap scan that catches the fault
@@ -243,8 +248,13 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     total_steps = steps_per(scenario.time.limit_s, wp.dt)
     record_steps = int(wp.record_steps)
     has_pucks = world.pucks.xy.shape[0] > 0
+    threads = run_threads(scenario) if ctrl.compiled else 1
+    tscratch = make_thread_scratch(threads, world.scratch) if threads > 1 else None
     loop = compiled_advance(wp, world.robots, world.pucks, world.obst, world.pgrid,
-                            world.rgrid, world.scratch) if ctrl.compiled else None
+                            world.rgrid, world.scratch, tscratch) if ctrl.compiled else None
+    extra = () if tscratch is None else (tscratch,)
+    if threads > 1:
+        numba.set_num_threads(threads)
 
     buf = RecordBuffer()
     step = 0
@@ -260,11 +270,13 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
         status = world.scratch.status
         if loop is not None:
             try:
-                done, raised = loop(ctrl.decide, *args), None
+                done, raised = loop(ctrl.decide, *args, *extra), None
             except Exception as exc:  # noqa: BLE001 - raised inside the compiled decide
                 robot, at = int(status[4]), int(status[5])
+                who = f"robot {robot}" if robot >= 0 else \
+                    "a robot (not placed with engine.threads > 1; rerun with 1 to place it)"
                 raise ControllerError(
-                    f"controller {ctrl.name!r}, robot {robot}, step {at} "
+                    f"controller {ctrl.name!r}, {who}, step {at} "
                     f"(t = {at * wp.dt:.1f} s) {FAULT_MESSAGES[FAULT_RAISED]}: "
                     f"{type(exc).__name__}: {exc}") from exc
         else:

@@ -58,8 +58,17 @@ MAX_PLACEMENT_TRIES = 1_000_000
 MAX_LIMIT_S = 1.0e7
 #: pucks per puck-grid cell.
 MAX_CELL_CAPACITY = 1 << 16
+#: The puck grid has at least this many cells (unless its cells would be narrower than the
+#: minimum side): sized to one cell per puck, a small world's grid is coarse (7 x 7 cells of
+#: 0.21 m for the canonical 49 pucks) and a pile fills one cell, so every query near a pile
+#: tests every puck of it. 4,096 cells give the canonical arena its finest grid (25 x 25 of
+#: 0.06 m); larger worlds have about one cell per puck anyway. Any grid gives the same
+#: results (queries are exact; ties are broken by puck index).
+PUCK_GRID_MIN_CELLS = 4096
 #: steps of one run (time.limit_s / time.dt).
 MAX_STEPS = 1.0e9
+#: Threads one run may use for its per-robot stages (engine.threads).
+MAX_THREADS = 256
 #: robot-steps of one run (robots x steps; about 10 h at ~360 ns per robot-step).
 MAX_ROBOT_STEPS = 1.0e11
 #: pairs of discs tested when robots and pucks are placed at random (each placement
@@ -244,6 +253,11 @@ class Engine(_Section):
     conc_grid_min_pucks: int = Field(
         7_000, ge=0, description="pucks from which concentration uses the grid method (same "
         "counts; faster from ~7,000 pucks here) [default, measured crossover]")
+    threads: int = Field(
+        1, ge=1, le=MAX_THREADS, description="threads for one run's per-robot stages (sense, "
+        "decide, track) of a compiled controller; move and grip stay in index order, and "
+        "the results are identical for any number; more than the machine's cores count as "
+        "its cores [default: 1; studies run one run per core instead]")
 
 
 class Scenario(_Section):
@@ -342,7 +356,8 @@ def estimate_cost(s: Scenario) -> Cost:
     """An upper bound of a run's steps and memory, computed from the scenario alone.
 
     Memory counts the robot and puck arrays (``swarm.state``), the puck grid (at
-    most one cell per puck, ``engine.puck_cell_capacity`` slots each), the
+    most one cell per puck or ``PUCK_GRID_MIN_CELLS``, ``engine.puck_cell_capacity``
+    slots each), the
     gripper slots (Beckers: threshold - 1 per robot) and every record (poses of
     all robots and pucks, one record per ``time.record_every_s`` plus the start).
     """
@@ -351,7 +366,8 @@ def estimate_cost(s: Scenario) -> Cost:
     records = steps / max(1, round(s.time.record_every_s / s.time.dt)) + 2
     held = s.gripper.beckers_threshold - 1 if s.gripper.mode == "beckers" else 1
     robot_bytes = n * (8 * 32 + 8 * held)           # ~30 float64/int64 columns + slots
-    puck_bytes = max(p, 1) * (8 * 12 + 4 * s.engine.puck_cell_capacity)
+    puck_bytes = max(p, 1) * 8 * 12 + max(p, PUCK_GRID_MIN_CELLS) * 4 * \
+        s.engine.puck_cell_capacity
     record_bytes = records * (n * 4 * 8 + p * (2 * 8 + 3 * 4))
     random_robots = n if s.robots.start_poses is None else 0
     random_pucks = p if s.pucks.layout == "random" else 0

@@ -36,7 +36,7 @@ from typing import Any, NamedTuple
 
 import numba
 import numpy as np
-from numba import njit, types
+from numba import njit, prange, types
 from numba.core.dispatcher import Dispatcher
 
 from controllers.api import (
@@ -59,7 +59,7 @@ from swarm.kernels.collide import clip_move, static_clearance
 from swarm.kernels.grid import CsrGrid, PuckGrid, cell_range, csr_build
 from swarm.kernels.grip import EVENT_CLIPPED, grip_all
 from swarm.kernels.kinematics import clip, kanayama_cs
-from swarm.kernels.sense import sense_all
+from swarm.kernels.sense import sense_all, sense_all_threads
 from swarm.params import WorldParams
 from swarm.state import Obstacles, Pucks, Robots
 
@@ -157,43 +157,54 @@ def track_all(wp, robots, cmd):
     robot when the commanded heading changes or when it leads by more than
     ``max_lead`` (the robot was blocked), then advances by v_r dt.
     """
+    for i in range(robots.xy.shape[0]):
+        track_robot(i, wp, robots, cmd)
+
+
+@njit(cache=True, _nrt=False, parallel=True)
+def track_all_threads(wp, robots, cmd):
+    """``track_all`` over robots in parallel: robot i writes only its own rows."""
+    for i in prange(robots.xy.shape[0]):
+        track_robot(np.int64(i), wp, robots, cmd)
+
+
+@njit(cache=True, _nrt=False)
+def track_robot(i, wp, robots, cmd):
+    """Robot i's applied (v, omega) from its command (the body of ``track_all``)."""
     xy = robots.xy
     cs = robots.cs
     ref_xy = robots.ref_xy
     ref_theta = robots.ref_theta
     ref_cs = robots.ref_cs
     ref_valid = robots.ref_valid
-    rv = robots.v
-    romega = robots.omega
-    for i in range(xy.shape[0]):
-        x = xy[i, 0]
-        y = xy[i, 1]
-        if cmd[i, CMD_MODE] == MODE_VELOCITY:
-            v = cmd[i, CMD_V]
-            w = cmd[i, CMD_OMEGA]
-            ref_valid[i] = 0
-        else:
-            th_d = cmd[i, CMD_HEADING]
-            v_r = cmd[i, CMD_SPEED]
-            lx = ref_xy[i, 0] - x
-            ly = ref_xy[i, 1] - y
-            lead2 = lx * lx + ly * ly
-            if ref_valid[i] == 0 or ref_theta[i] != th_d or lead2 > wp.max_lead * wp.max_lead:
-                ref_xy[i, 0] = x
-                ref_xy[i, 1] = y
-                if ref_valid[i] == 0 or ref_theta[i] != th_d:
-                    ref_theta[i] = th_d
-                    ref_cs[i, 0] = math.cos(th_d)   # cached: the heading changes rarely
-                    ref_cs[i, 1] = math.sin(th_d)
-                ref_valid[i] = 1
-            cr = ref_cs[i, 0]
-            sr = ref_cs[i, 1]
-            v, w = kanayama_cs(x, y, cs[i, 0], cs[i, 1], ref_xy[i, 0], ref_xy[i, 1], cr, sr,
-                               v_r, 0.0, wp.k_x, wp.k_y, wp.k_theta)
-            ref_xy[i, 0] += v_r * wp.dt * cr
-            ref_xy[i, 1] += v_r * wp.dt * sr
-        rv[i] = clip(v, -wp.v_max, wp.v_max)
-        romega[i] = clip(w, -wp.omega_max, wp.omega_max)
+    x = xy[i, 0]
+    y = xy[i, 1]
+    if cmd[i, CMD_MODE] == MODE_VELOCITY:
+        v = cmd[i, CMD_V]
+        w = cmd[i, CMD_OMEGA]
+        ref_valid[i] = 0
+    else:
+        th_d = cmd[i, CMD_HEADING]
+        v_r = cmd[i, CMD_SPEED]
+        lx = ref_xy[i, 0] - x
+        ly = ref_xy[i, 1] - y
+        lead2 = lx * lx + ly * ly
+        if ref_valid[i] == 0 or ref_theta[i] != th_d or lead2 > wp.max_lead * wp.max_lead:
+            ref_xy[i, 0] = x
+            ref_xy[i, 1] = y
+            if ref_valid[i] == 0 or ref_theta[i] != th_d:
+                ref_theta[i] = th_d
+                ref_cs[i, 0] = math.cos(th_d)   # cached: the heading changes rarely
+                ref_cs[i, 1] = math.sin(th_d)
+            ref_valid[i] = 1
+        cr = ref_cs[i, 0]
+        sr = ref_cs[i, 1]
+        v, w = kanayama_cs(x, y, cs[i, 0], cs[i, 1], ref_xy[i, 0], ref_xy[i, 1], cr, sr,
+                           v_r, 0.0, wp.k_x, wp.k_y, wp.k_theta)
+        ref_xy[i, 0] += v_r * wp.dt * cr
+        ref_xy[i, 1] += v_r * wp.dt * sr
+    robots.v[i] = clip(v, -wp.v_max, wp.v_max)
+    robots.omega[i] = clip(w, -wp.omega_max, wp.omega_max)
 
 
 @njit(cache=True, _nrt=False)
@@ -305,6 +316,83 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
     return done
 
 
+class ThreadScratch(NamedTuple):
+    """Per-thread buffers of the threaded loop (leading axis: one row per thread), and one
+    fault code per robot; allocated once by ``swarm.run`` when ``engine.threads`` > 1."""
+
+    ws: np.ndarray           # (T, 5, 6)
+    near: np.ndarray         # (T, p) int32
+    conc_dirs: np.ndarray    # (T, B, 3)
+    conc_spans: np.ndarray   # (T, B, 2) int64
+    conc_sums: np.ndarray    # (T, 5, 2) int64
+    faults: np.ndarray       # (n,) int64, fault code of each robot's last command
+
+
+def make_thread_scratch(threads: int, scratch: Scratch) -> ThreadScratch:
+    """Buffers for ``threads`` threads, shaped like the one-thread ``scratch``."""
+    def rows(a: np.ndarray) -> np.ndarray:
+        return np.zeros((threads,) + a.shape, a.dtype)
+    return ThreadScratch(rows(scratch.ws), rows(scratch.near), rows(scratch.conc_dirs),
+                         rows(scratch.conc_spans), rows(scratch.conc_sums),
+                         np.zeros(scratch.obs.shape[0], np.int64))
+
+
+@njit(cache=True, _nrt=False, parallel=True)
+def decide_all_threads(decide, step, seed, wp, obs, memory, cparams, cmd, faults):
+    """The 'decide' stage over robots in parallel: robot i's command row, pre-filled as in
+    the one-thread loop, then ``decide`` and the check; its fault code into faults[i]."""
+    for i in prange(obs.shape[0]):
+        for k in range(cmd.shape[1]):
+            cmd[i, k] = math.nan
+        cmd[i, CMD_SENSE] = wp.sense_mask
+        decide(obs[i], memory[i], cparams, seed, np.int64(i), step, cmd[i])
+        faults[i] = check_command(cmd[i], wp.v_max, wp.omega_max)
+
+
+def _advance_threads_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rgrid,
+                        scratch, memory, cparams, mask_ones, tscratch):
+    """``_advance_py`` with the per-robot stages (sense, decide and its check, track) run
+    over robots in parallel; move and grip stay in index order.
+
+    Every parallel stage reads the world and writes only robot i's own rows (and its
+    thread's scratch), so a run equals the one-thread run bit for bit. A fault is that
+    of the lowest robot, as in index order; the robots after it have decided too, but
+    the run stops there all the same. An exception raised inside a threaded ``decide``
+    cannot be placed (status[4] = -1).
+    """
+    obs = scratch.obs
+    cmd = scratch.cmd
+    status = scratch.status
+    faults = tscratch.faults
+    n = robots.xy.shape[0]
+    done = 0
+    for s in range(n_steps):
+        step = step0 + s
+        build_robot_grid(robots, rgrid, mask_ones)
+        sense_all_threads(step, wp, scratch.sector_geom, scratch.sector_edges,
+                          scratch.sector_lookup, robots, pucks, obst, pgrid, rgrid, obs,
+                          tscratch.ws, tscratch.near, tscratch.conc_dirs, tscratch.conc_spans,
+                          tscratch.conc_sums, cmd)
+        status[4] = -1
+        status[5] = step
+        decide_all_threads(decide, step, seed, wp, obs, memory, cparams, cmd, faults)
+        for i in range(n):
+            if faults[i] != 0:
+                status[0] = STATUS_FAULT
+                status[1] = i
+                status[2] = faults[i]
+                status[3] = step
+                return done
+        track_all_threads(wp, robots, cmd)
+        move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
+        grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
+                 scratch.settle)
+        done += 1
+        if status[0] != STATUS_OK or pgrid.shape[2] != 0:
+            return done
+    return done
+
+
 def _loop_signature(wp: WorldParams, robots: Robots, pucks: Pucks, obst: Obstacles,
                     pgrid: PuckGrid, rgrid: CsrGrid, scratch: Scratch) -> types.Signature:
     ty = numba.typeof
@@ -387,12 +475,21 @@ class CompiledLoop:
 _compiled: dict = {}
 
 
-def compiled_advance(wp, robots, pucks, obst, pgrid, rgrid, scratch) -> CompiledLoop:
-    """The machine-code loop for these argument types (compiled once, cached on disk)."""
+def compiled_advance(wp, robots, pucks, obst, pgrid, rgrid, scratch,
+                     tscratch: ThreadScratch | None = None) -> CompiledLoop:
+    """The machine-code loop for these argument types (compiled once, cached on disk).
+
+    With ``tscratch`` the threaded loop (``_advance_threads_py``), which takes it as
+    one more argument after ``mask_ones``.
+    """
     sig = _loop_signature(wp, robots, pucks, obst, pgrid, rgrid, scratch)
+    py = _advance_py
+    if tscratch is not None:
+        sig = types.int64(*sig.args, numba.typeof(tscratch))
+        py = _advance_threads_py
     fn = _compiled.get(sig)
     if fn is None:
-        fn = CompiledLoop(njit(sig, cache=True, _nrt=False)(_advance_py), sig)
+        fn = CompiledLoop(njit(sig, cache=True, _nrt=False)(py), sig)
         _compiled[sig] = fn
     return fn
 

@@ -21,14 +21,7 @@ import numpy as np
 from numba import njit
 
 from swarm.kernels.fixed import fixed
-
-#: The puck grid has at least this many cells (unless its cells would be narrower than the
-#: minimum side): sized to one cell per puck, a small world's grid is coarse (7 x 7 cells of
-#: 0.21 m for the canonical 49 pucks) and a pile fills one cell, so every query near a pile
-#: tests every puck of it. 4,096 cells give the canonical arena its finest grid (25 x 25 of
-#: 0.06 m); larger worlds have about one cell per puck anyway. Any grid gives the same
-#: results (queries are exact; ties are broken by puck index).
-PUCK_GRID_MIN_CELLS = 4096
+from swarm.scenario import PUCK_GRID_MIN_CELLS
 
 
 class PuckGrid(NamedTuple):

@@ -11,7 +11,7 @@ so boundaries are exact and each puck lands in at most one sector.
 import math
 
 import numpy as np
-from numba import njit
+from numba import get_thread_id, njit, prange
 
 from controllers.api import (
     CMD_SENSE,
@@ -293,7 +293,7 @@ def pucks_within(px, py, dist, puck_xy, near, n_near):
 @njit(cache=True, _nrt=False)
 def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid, obs, ws,
               near, conc_dirs, conc_spans, conc_sums, cmd):
-    """Fill one observation row per robot (the 'sense' stage).
+    """Fill one observation row per robot (the 'sense' stage), in index order.
 
     An optional sense is computed for robot i when the controller declares it
     (``wp.sense_mask``) and requested it in its last command (``cmd[i, CMD_SENSE]``);
@@ -302,6 +302,36 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
     ws (5, 6), near (n_pucks,), conc_dirs (B, 3), conc_spans (B, 2) and conc_sums
     (5, 2) int64 are scratch buffers (B sector edges).
     """
+    for i in range(robots.xy.shape[0]):
+        sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid,
+                    obs, ws, near, conc_dirs, conc_spans, conc_sums, cmd)
+
+
+@njit(cache=True, _nrt=False, parallel=True)
+def sense_all_threads(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid,
+                      obs, ws, near, conc_dirs, conc_spans, conc_sums, cmd):
+    """``sense_all`` over robots in parallel (``prange``); the scratch buffers carry a
+    leading axis of one row per thread (``numba.get_thread_id()``).
+
+    Robot i reads the world and writes only ``obs[i]`` and its thread's scratch, so
+    the rows equal ``sense_all``'s bit for bit. The cell-ordered puck copy of the grid
+    concentration method (shared) is refreshed before the robots, not by the first
+    robot that needs it.
+    """
+    if pgrid.sorted_xy.shape[0] == pucks.xy.shape[0] and pucks.xy.shape[0] > 0:
+        puck_grid_sort(pgrid.counts, pgrid.items, pgrid.shape, pgrid.row_prefix, pucks.xy,
+                       pgrid.sorted_xy, pgrid.sorted_base, pgrid.sorted_at, pgrid.sorted_cum)
+    for i in prange(robots.xy.shape[0]):
+        t = get_thread_id()
+        sense_robot(np.int64(i), step, wp, sector_geom, edges, lookup, robots, pucks, obst,
+                    pgrid, rgrid, obs, ws[t], near[t], conc_dirs[t], conc_spans[t],
+                    conc_sums[t], cmd)
+
+
+@njit(cache=True, _nrt=False)
+def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid, obs,
+                ws, near, conc_dirs, conc_spans, conc_sums, cmd):
+    """Robot i's observation row ``obs[i]`` (the body of the 'sense' stage)."""
     rxy = robots.xy
     rcs = robots.cs
     theta = robots.theta
@@ -323,87 +353,86 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
     r_shape = rgrid.shape
     r_cell = rgrid.cell
     t = step * wp.dt
-    for i in range(rxy.shape[0]):
-        x = rxy[i, 0]
-        y = rxy[i, 1]
-        th = theta[i]
-        c = rcs[i, 0]
-        s = rcs[i, 1]
-        ir_bits(i, x, y, c, s, sector_geom, ws, wp.ir_reach, wp.robot_radius, wp.width,
-                wp.height, circles, rects, rxy, r_start, r_items, r_shape, r_cell, obs, i)
-        if (int(wp.sense_mask) & int(cmd[i, CMD_SENSE]) & SENSE_BIT_CONCENTRATION) == 0:
-            for k in range(N_SECTORS):
-                obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
-                obs[i, OBS_CONC_BEARING + k] = 0.0
-                obs[i, OBS_CONC_DISTANCE + k] = 0.0
-        else:
-            # a finite range: the grid's candidates around the robot when the range is
-            # small against the arena (or there are many pucks), else all pucks
-            many = puck_xy.shape[0] >= wp.conc_grid_min_pucks and g_shape[2] == 0
-            if wp.conc_range < math.inf and g_shape[2] == 0 and (many or wp.conc_local != 0.0):
-                n_near = pucks_around(x, y, wp.conc_range, holder, g_counts, g_items, g_shape,
-                                      g_cell, near)
-                concentration_counts_near(x, y, c, s, edges, lookup, wp.conc_range, puck_xy,
-                                          near, n_near, conc_sums, obs, i)
-            elif many and pgrid.sorted_xy.shape[0] == puck_xy.shape[0]:
-                puck_grid_sort(g_counts, g_items, g_shape, pgrid.row_prefix, puck_xy,
-                               pgrid.sorted_xy, pgrid.sorted_base, pgrid.sorted_at,
-                               pgrid.sorted_cum)
-                concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell,
-                                          pgrid.row_prefix, pgrid.sorted_xy, pgrid.sorted_base,
-                                          pgrid.sorted_cum, conc_dirs, conc_spans, conc_sums,
-                                          obs, i)
-            else:
-                concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder,
-                                     wp.conc_range * wp.conc_range, conc_sums, obs, i)
-            total = 0.0
-            for k in range(N_SECTORS):
-                total += obs[i, OBS_CONC + k]
-            if total > 0.0:
-                for k in range(N_SECTORS):
-                    obs[i, OBS_CONC + k] /= total
-        # around the zone's centre: its far corners, plus the path of that centre in the
-        # last move, its on-the-spot remainder included (a puck the zone passed over lies
-        # within this reach now)
-        far = wp.gripper_offset + wp.ahead_reach
-        mid = 0.5 * (wp.gripper_offset + far)
-        half_len = 0.5 * wp.ahead_reach
-        reach = math.sqrt(half_len * half_len + far * far * wp.ahead_tan * wp.ahead_tan) + \
-            robots.move_time[i] * abs(rv[i]) + wp.dt * abs(romega[i]) * mid
-        n_near = pucks_around(x + mid * c, y + mid * s, reach, holder, g_counts, g_items,
-                              g_shape, g_cell, near)
-        n_ahead, nearest = puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near)
-        obs[i, OBS_PUCK_AHEAD] = n_ahead
-        if nearest >= 0:
-            qx = puck_xy[nearest, 0]
-            qy = puck_xy[nearest, 1]
-            n_near = pucks_around(qx, qy, wp.cluster_dist, holder, g_counts, g_items, g_shape,
+    x = rxy[i, 0]
+    y = rxy[i, 1]
+    th = theta[i]
+    c = rcs[i, 0]
+    s = rcs[i, 1]
+    ir_bits(i, x, y, c, s, sector_geom, ws, wp.ir_reach, wp.robot_radius, wp.width,
+            wp.height, circles, rects, rxy, r_start, r_items, r_shape, r_cell, obs, i)
+    if (int(wp.sense_mask) & int(cmd[i, CMD_SENSE]) & SENSE_BIT_CONCENTRATION) == 0:
+        for k in range(N_SECTORS):
+            obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
+            obs[i, OBS_CONC_BEARING + k] = 0.0
+            obs[i, OBS_CONC_DISTANCE + k] = 0.0
+    else:
+        # a finite range: the grid's candidates around the robot when the range is
+        # small against the arena (or there are many pucks), else all pucks
+        many = puck_xy.shape[0] >= wp.conc_grid_min_pucks and g_shape[2] == 0
+        if wp.conc_range < math.inf and g_shape[2] == 0 and (many or wp.conc_local != 0.0):
+            n_near = pucks_around(x, y, wp.conc_range, holder, g_counts, g_items, g_shape,
                                   g_cell, near)
-            obs[i, OBS_CLUSTER_AHEAD] = pucks_within(qx, qy, wp.cluster_dist, puck_xy, near,
-                                                     n_near)
+            concentration_counts_near(x, y, c, s, edges, lookup, wp.conc_range, puck_xy,
+                                      near, n_near, conc_sums, obs, i)
+        elif many and pgrid.sorted_xy.shape[0] == puck_xy.shape[0]:
+            puck_grid_sort(g_counts, g_items, g_shape, pgrid.row_prefix, puck_xy,
+                           pgrid.sorted_xy, pgrid.sorted_base, pgrid.sorted_at,
+                           pgrid.sorted_cum)
+            concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell,
+                                      pgrid.row_prefix, pgrid.sorted_xy, pgrid.sorted_base,
+                                      pgrid.sorted_cum, conc_dirs, conc_spans, conc_sums,
+                                      obs, i)
         else:
-            obs[i, OBS_CLUSTER_AHEAD] = 0.0
-        obs[i, OBS_HOLDING] = holding[i]
-        obs[i, OBS_X] = x
-        obs[i, OBS_Y] = y
-        obs[i, OBS_THETA] = th
-        obs[i, OBS_V] = rv[i]
-        obs[i, OBS_OMEGA] = romega[i]
-        obs[i, OBS_TIME] = t
-        obs[i, OBS_BLOCKED] = blocked[i]
-        obs[i, OBS_GRIP_EVENT] = grip_event[i]
-        obs[i, OBS_DT] = wp.dt
-        obs[i, OBS_V_MAX] = wp.v_max
-        obs[i, OBS_OMEGA_MAX] = wp.omega_max
-        obs[i, OBS_SECTOR_HALF] = wp.sector_half
-        obs[i, OBS_GRIP_MODE] = wp.gripper_mode
-        if wp.has_goal != 0.0:
-            gx = wp.goal_x - x
-            gy = wp.goal_y - y
-            obs[i, OBS_HAS_GOAL] = 1.0
-            obs[i, OBS_GOAL_BEARING] = wrap_angle(math.atan2(gy, gx) - th)
-            obs[i, OBS_GOAL_DISTANCE] = math.sqrt(gx * gx + gy * gy)
-        else:
-            obs[i, OBS_HAS_GOAL] = 0.0
-            obs[i, OBS_GOAL_BEARING] = 0.0
-            obs[i, OBS_GOAL_DISTANCE] = 0.0
+            concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder,
+                                 wp.conc_range * wp.conc_range, conc_sums, obs, i)
+        total = 0.0
+        for k in range(N_SECTORS):
+            total += obs[i, OBS_CONC + k]
+        if total > 0.0:
+            for k in range(N_SECTORS):
+                obs[i, OBS_CONC + k] /= total
+    # around the zone's centre: its far corners, plus the path of that centre in the
+    # last move, its on-the-spot remainder included (a puck the zone passed over lies
+    # within this reach now)
+    far = wp.gripper_offset + wp.ahead_reach
+    mid = 0.5 * (wp.gripper_offset + far)
+    half_len = 0.5 * wp.ahead_reach
+    reach = math.sqrt(half_len * half_len + far * far * wp.ahead_tan * wp.ahead_tan) + \
+        robots.move_time[i] * abs(rv[i]) + wp.dt * abs(romega[i]) * mid
+    n_near = pucks_around(x + mid * c, y + mid * s, reach, holder, g_counts, g_items,
+                          g_shape, g_cell, near)
+    n_ahead, nearest = puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near)
+    obs[i, OBS_PUCK_AHEAD] = n_ahead
+    if nearest >= 0:
+        qx = puck_xy[nearest, 0]
+        qy = puck_xy[nearest, 1]
+        n_near = pucks_around(qx, qy, wp.cluster_dist, holder, g_counts, g_items, g_shape,
+                              g_cell, near)
+        obs[i, OBS_CLUSTER_AHEAD] = pucks_within(qx, qy, wp.cluster_dist, puck_xy, near,
+                                                 n_near)
+    else:
+        obs[i, OBS_CLUSTER_AHEAD] = 0.0
+    obs[i, OBS_HOLDING] = holding[i]
+    obs[i, OBS_X] = x
+    obs[i, OBS_Y] = y
+    obs[i, OBS_THETA] = th
+    obs[i, OBS_V] = rv[i]
+    obs[i, OBS_OMEGA] = romega[i]
+    obs[i, OBS_TIME] = t
+    obs[i, OBS_BLOCKED] = blocked[i]
+    obs[i, OBS_GRIP_EVENT] = grip_event[i]
+    obs[i, OBS_DT] = wp.dt
+    obs[i, OBS_V_MAX] = wp.v_max
+    obs[i, OBS_OMEGA_MAX] = wp.omega_max
+    obs[i, OBS_SECTOR_HALF] = wp.sector_half
+    obs[i, OBS_GRIP_MODE] = wp.gripper_mode
+    if wp.has_goal != 0.0:
+        gx = wp.goal_x - x
+        gy = wp.goal_y - y
+        obs[i, OBS_HAS_GOAL] = 1.0
+        obs[i, OBS_GOAL_BEARING] = wrap_angle(math.atan2(gy, gx) - th)
+        obs[i, OBS_GOAL_DISTANCE] = math.sqrt(gx * gx + gy * gy)
+    else:
+        obs[i, OBS_HAS_GOAL] = 0.0
+        obs[i, OBS_GOAL_BEARING] = 0.0
+        obs[i, OBS_GOAL_DISTANCE] = 0.0
