@@ -5,11 +5,15 @@
 - Canonical scenario (2 robots, 49 pucks, random_walk): robot-steps/s as the
   median of ``--repeats`` full 8-hour runs after compilation, measured in CPU
   time of this thread (the machine is shared; wall time is reported too).
-  Target (issue 2): >= 2,000,000 robot-steps/s on one core.
+  Target: >= 5,000,000 robot-steps/s on one core (it was 2,000,000).
 - The same density with 10, 100 and 1000 robots (arena and pucks scaled),
   for a fixed number of steps.
 - Start-up: a fresh process that imports swarm and starts simulating from the
   numba cache (target: within 3 s), and the cold compile time of the loop.
+- Peers, same scenario, seeds and steps, in this run: the plain NumPy step
+  (``benchmarks/numpy_baseline.py``) and the engine's own loop run as pure Python
+  (``benchmarks/python_loop.py``, numba's JIT off, in a subprocess); each against the
+  compiled engine over the same steps from the start, final states compared.
 """
 
 from __future__ import annotations
@@ -25,7 +29,18 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 import swarm
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from benchmarks import numpy_baseline as nb  # noqa: E402
+from benchmarks.python_loop import step_world, world_digest  # noqa: E402
+from swarm.run import resolve_controller, senses_of  # noqa: E402
+from swarm.step import compiled_advance  # noqa: E402
 
 
 def machine() -> dict:
@@ -67,6 +82,53 @@ def rate(scenario: swarm.Scenario, controller: str, repeats: int) -> dict:
             "repeats": repeats}
 
 
+def engine_steps(seed: int, steps: int, controller: str) -> tuple[float, swarm.World]:
+    """CPU seconds of the compiled engine's first ``steps`` steps of the canonical world."""
+    w = swarm.World(swarm.canonical_scenario(), seed, senses_of(resolve_controller(controller)))
+    loop = compiled_advance(w.wp, w.robots, w.pucks, w.obst, w.pgrid, w.rgrid, w.scratch)
+    return step_world(w, controller, steps, loop), w
+
+
+def peers(seeds: list[int], numpy_steps: int, python_steps: int, controller: str) -> dict:
+    """The NumPy step and the pure-Python loop against the engine, same seeds and steps."""
+    robots = swarm.canonical_scenario().robots.count
+    eng_np, npy, np_same, eng_py, py, py_same = [], [], [], [], [], []
+    ctrl = resolve_controller(controller)
+    for seed in seeds:
+        cpu, w = engine_steps(seed, numpy_steps, controller)
+        eng_np.append(cpu)
+        bw = nb.NumpyWorld(swarm.canonical_scenario(), seed, senses_of(ctrl))
+        c0 = time.thread_time()
+        nb.run_steps(bw, ctrl, numpy_steps)
+        npy.append(time.thread_time() - c0)
+        np_same.append(bool(all(np.array_equal(a, b) for a, b in (
+            (w.robots.xy, bw.xy), (w.robots.theta, bw.theta), (w.pucks.xy, bw.puck_xy),
+            (w.pucks.holder, bw.puck_holder), (w.pucks.level, bw.puck_level)))))
+        cpu, w = engine_steps(seed, python_steps, controller)
+        eng_py.append(cpu)
+        out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "python_loop.py"),
+                              "--steps", str(python_steps), "--seed", str(seed),
+                              "--controller", controller], capture_output=True, text=True,
+                             check=True, env=dict(os.environ, NUMBA_DISABLE_JIT="1"), cwd=ROOT)
+        row = json.loads(out.stdout.strip().splitlines()[-1])
+        py.append(row["cpu_s"])
+        py_same.append(row["final_world_sha256"] == world_digest(w))
+    med = statistics.median
+    rs_np, rs_py = numpy_steps * robots, python_steps * robots
+    return {"controller": controller, "seeds": seeds, "robots": robots,
+            "numpy": {"steps": numpy_steps, "engine_robot_steps_per_s_cpu": rs_np / med(eng_np),
+                      "peer_robot_steps_per_s_cpu": rs_np / med(npy),
+                      "ratio_cpu": med(npy) / med(eng_np), "final_states_identical": np_same},
+            "python_loop": {"steps": python_steps,
+                            "engine_robot_steps_per_s_cpu": rs_py / med(eng_py),
+                            "peer_robot_steps_per_s_cpu": rs_py / med(py),
+                            "ratio_cpu": med(py) / med(eng_py),
+                            "final_states_identical": py_same},
+            "note": "engine, NumPy and pure-Python loop timed over the same first steps of "
+                    "the canonical world (CPU time of the measuring thread; the pure-Python "
+                    "loop's in its own process)"}
+
+
 def startup(controller: str) -> dict:
     """Seconds from a new interpreter to the end of a one-record run (numba cache warm)."""
     code = ("import time; t0 = time.perf_counter(); import swarm; "
@@ -106,7 +168,7 @@ def main(argv: list[str] | None = None) -> dict:
     report: dict = {"machine": machine(), "controller": args.controller,
                     "command": " ".join(["python"] + sys.argv)}
     report["canonical"] = rate(canonical, args.controller, 1 if args.quick else args.repeats)
-    report["canonical"]["target_robot_steps_per_s"] = 2_000_000
+    report["canonical"]["target_robot_steps_per_s"] = 5_000_000
     report["canonical_full_run_wall_s"] = report["canonical"]["median_wall_s"]
     report["density"] = []
     for n in (10, 100, 1000):
@@ -115,6 +177,8 @@ def main(argv: list[str] | None = None) -> dict:
                                   [f"time.limit_s={steps * canonical.time.dt!r}",
                                    "time.record_every_s=1e7"])
         report["density"].append(rate(s, args.controller, 1 if args.quick else 3))
+    report["peers"] = peers([1, 2, 3] if not args.quick else [1], 60 if args.quick else 3000,
+                            30 if args.quick else 1500, args.controller)
     report["startup_cached"] = startup(args.controller)
     report["startup_cached"]["target_s"] = 3.0
     if not args.quick:

@@ -25,6 +25,10 @@ random_walk and the heaviest built-in controller. Every point is the median of
 The TSC counts wall time; on this shared machine a stage's ticks are scaled by the run's
 CPU share (thread CPU time / wall time: preemption falls on every stage alike), so the
 numbers are CPU ns per robot-step. The load average is in the JSON.
+
+``threads``: wall time of the heaviest controller at 10,000 robots with one thread and
+with ``--threads`` threads (``engine.threads``), the two alternating on the same worlds,
+and whether their final states agree.
 """
 
 from __future__ import annotations
@@ -63,6 +67,7 @@ from swarm.step import (  # noqa: E402
     build_robot_grid,
     check_command,
     compiled_advance,
+    make_thread_scratch,
     move_all,
     track_all,
 )
@@ -211,6 +216,60 @@ def drive(world: swarm.World, ctrl: Any, params: Any, n_steps: int, warmup: int,
     return time.perf_counter() - w0, time.thread_time() - c0, tsc_now() - k0
 
 
+def threaded_wall(world: swarm.World, ctrl: Any, params: Any, n_steps: int, warmup: int,
+                  threads: int) -> float:
+    """Wall seconds of ``n_steps`` steps of the production loop with ``threads`` threads
+    (the one-thread loop for 1), after ``warmup`` untimed steps."""
+    n = world.robots.xy.shape[0]
+    memory = np.ascontiguousarray(ctrl.init_memory(params, n), dtype=np.float64)
+    cparams = params_to_array(params)
+    ts = make_thread_scratch(threads, world.scratch) if threads > 1 else None
+    loop = compiled_advance(world.wp, world.robots, world.pucks, world.obst, world.pgrid,
+                            world.rgrid, world.scratch, ts)
+    extra = () if ts is None else (ts,)
+    numba.set_num_threads(max(1, threads))
+    step = 0
+    w0 = 0.0
+    while step < warmup + n_steps:
+        if step == warmup:
+            w0 = time.perf_counter()
+        end = warmup if step < warmup else warmup + n_steps
+        k = min(RECORD_STEPS - step % RECORD_STEPS, end - step)
+        step += loop(ctrl.decide, step, k, world.seed, world.wp, world.robots, world.pucks,
+                     world.obst, world.pgrid, world.rgrid, world.scratch, memory, cparams,
+                     world.mask_ones, *extra)
+        if world.pgrid.shape[2] != 0:
+            world.rebuild_puck_grid()
+        if world.scratch.status[0] != STATUS_OK:
+            raise RuntimeError(f"{ctrl.name}: status {world.scratch.status.tolist()}")
+    return time.perf_counter() - w0
+
+
+def thread_speedup(name: str, n: int, threads: int, repeats: int, steps: int
+                   ) -> dict[str, Any]:
+    """Wall time of 1 and ``threads`` threads on the same worlds, alternating, medians."""
+    ctrl, params = resolve(name)
+    scen = scale_scenario(n)
+    one, many, same = [], [], []
+    for r in range(repeats):
+        a = swarm.World(scen, 1 + r, senses_of(ctrl))
+        b = swarm.World(scen, 1 + r, senses_of(ctrl))
+        one.append(threaded_wall(a, ctrl, params, steps, WARMUP_STEPS, 1))
+        many.append(threaded_wall(b, ctrl, params, steps, WARMUP_STEPS, threads))
+        same.append(bool(np.array_equal(a.robots.xy, b.robots.xy)
+                         and np.array_equal(a.pucks.xy, b.pucks.xy)))
+    numba.set_num_threads(1)
+    rs = n * steps
+    m1, mt = statistics.median(one), statistics.median(many)
+    return {"controller": name, "robots": n, "pucks": int(scen.pucks.grid_rows
+                                                          * scen.pucks.grid_cols),
+            "steps": steps, "repeats": repeats, "threads": threads,
+            "wall_ns_per_robot_step_1": 1e9 * m1 / rs,
+            f"wall_ns_per_robot_step_{threads}": 1e9 * mt / rs, "speedup": m1 / mt,
+            "all_wall_s_1": one, f"all_wall_s_{threads}": many, "same_final_state": all(same),
+            "load_average": load_average()}
+
+
 def record_cost(world: swarm.World, repeats: int) -> tuple[float, float]:
     """Median seconds of one record (``record_into``: labelling, copies) and of ``label``."""
     buf = RecordBuffer()
@@ -279,6 +338,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--repeats", type=int, default=None)
     ap.add_argument("--controllers", default=f"random_walk,{HEAVY}")
     ap.add_argument("--sizes", default=None, help="comma-separated robot counts")
+    ap.add_argument("--threads", type=int, default=2,
+                    help="threads of the speed-up measure (0: skip it)")
+    ap.add_argument("--threads-robots", type=int, default=None,
+                    help="robots of the speed-up measure (default 10,000; --quick: 100)")
     args = ap.parse_args(argv)
     sizes = tuple(int(v) for v in args.sizes.split(",")) if args.sizes else \
         ((2, 100) if args.quick else SIZES)
@@ -310,6 +373,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             print(f"{name:26s} n={n:6d} " + " ".join(f"{k}={v:7.1f}" for k, v in ns.items())
                   + f" | sum={row['stages_sum_ns']:.0f} prod={row['production_cpu_ns']:.0f}"
                   f" ns", flush=True)
+    if args.threads > 1:
+        tn = args.threads_robots or (100 if args.quick else 10_000)
+        report["threads"] = thread_speedup(names[-1], tn, args.threads, repeats,
+                                           20 if args.quick else 40)
+        t = report["threads"]
+        print(f"threads: {t['controller']} n={tn} speed-up {t['speedup']:.2f}x with "
+              f"{args.threads} threads (load {t['load_average']})", flush=True)
     report["load_average_end"] = load_average()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=2) + "\n")
