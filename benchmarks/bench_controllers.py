@@ -14,8 +14,8 @@ Two measures, both medians over the same seeds, after one warm-up run
   of the step itself, the same amount of work for every controller.
  The JSON also carries
 the machine (platform, CPU count, load average, Python, numpy, numba) and the
-ratio of each controller to random_walk; the acceptance bar of issue 3 is
-``immune_amygdala_advisor`` >= 0.5 x random_walk.
+ratio of each controller to random_walk; the target is ``immune_amygdala_advisor``
+>= 0.7 x random_walk.
 """
 
 from __future__ import annotations

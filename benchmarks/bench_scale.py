@@ -3,7 +3,7 @@
     python benchmarks/bench_scale.py --out benchmarks/bench_scale.json
     python benchmarks/bench_scale.py --quick --out /tmp/scale.json     # < 1 minute
 
-Measured, all in one process unless said otherwise (issue 7):
+Measured, all in one process unless said otherwise:
 
 - ``scale``: for each controller (random_walk and the heaviest registered
   one, the latter also with concentration detectors of ``RANGED_M`` m range),
@@ -62,7 +62,7 @@ from swarm.step import STATUS_FAULT, STATUS_OK, compiled_advance, python_advance
 SIZES = (2, 10, 100, 1000, 10000)
 PUCK_CAP = 100_000
 CAP_GRID = (250, 400)            # rows x cols = 100,000 pucks exactly, for n = 10,000
-NAMED_SMALL = (10, 490, 14, 35)  # robots, pucks, rows, cols: the issue's reference point
+NAMED_SMALL = (10, 490, 14, 35)  # robots, pucks, rows, cols: the reference point
 NAMED_LARGE = (10000, 100_000)
 HEAVY = "immune_amygdala_advisor"
 HEAVY_FALLBACK = ("immune_amygdala", "immune")  # measured instead, with a note, if absent
@@ -70,8 +70,8 @@ RANGED_M = 1.5                   # m, the optional concentration range of the ra
 
 WARMUP_STEPS = 10                # untimed steps before each timed repeat of a scale point
 REBUILD_EVERY_S = 60.0           # s, swarm.run's default record interval (grid rebuild cadence)
-TARGET_COST_RATIO = 3.0          # cost/robot-step at (10k, 100k) over (10, 490)
-TARGET_CANONICAL = 2_000_000     # robot-steps/s on one core
+TARGET_COST_RATIO = 2.0          # cost/robot-step at (10k, 100k) over (10, 490)
+TARGET_CANONICAL = 5_000_000     # robot-steps/s on one core
 TARGET_BASELINE_RATIO = 20.0     # engine over NumPy on the canonical scenario
 TARGET_MEMORY_MB = 200.0         # peak memory for 10k robots, 100k pucks
 
@@ -462,7 +462,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                   f"({row['ns_per_robot_step_cpu']:.0f} ns)", flush=True)
         report["scale"][label] = rows
 
-    # the issue's cost ratio: (10,000 robots, 100,000 pucks) over (10 robots, 490 pucks)
+    # the cost ratio: (10,000 robots, 100,000 pucks) over (10 robots, 490 pucks)
     report["cost_ratio"] = {}
     for name, rows in report["scale"].items():
         small = next((r for r in rows if r["label"] == "named_small"), None)
