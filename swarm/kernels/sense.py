@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import get_thread_id, njit, prange
 
-from controllers.api import (
+from swarm.controller import (
     CMD_SENSE,
     OBS_BLOCKED,
     OBS_CLUSTER_AHEAD,
