@@ -431,6 +431,9 @@ class BoundDecide:
     """
 
     def __init__(self, dispatcher: Any) -> None:
+        if not isinstance(dispatcher, Dispatcher):
+            raise TypeError(f"decide: {dispatcher!r} is not a compiled (numba) function; a "
+                            "compiled controller's decide is @njit(DECIDE_SIG)")
         cres = dispatcher.get_compile_result(DECIDE_SIG)
         self.dispatcher = dispatcher   # keeps the machine code alive
         lib = cres.library

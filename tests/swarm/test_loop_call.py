@@ -43,10 +43,10 @@ def test_the_loop_through_the_bound_decide_equals_the_dispatcher_path():
     assert not np.array_equal(a.robots.xy, _world_and_args(4, 0)[0].robots.xy)  # it moved
 
 
-def test_a_rebound_dispatcher_is_not_confused_with_a_dead_one():
+def test_a_decide_is_bound_once_and_a_python_function_is_refused():
     w, _ = _world_and_args(1, 1)
     loop = compiled_advance(w.wp, w.robots, w.pucks, w.obst, w.pgrid, w.rgrid, w.scratch)
     first = loop.bind(random_walk.decide)
     assert loop.bind(random_walk.decide) is first   # looked up once per dispatcher
-    with pytest.raises(Exception):   # not a compiled decide: refused, not called blindly
-        BoundDecide(object())
+    with pytest.raises(TypeError, match="not a compiled"):   # refused, not called blindly
+        BoundDecide(random_walk.decide.py_func)
