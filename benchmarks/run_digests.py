@@ -58,9 +58,12 @@ def run_digest(res: swarm.RunResult) -> str:
     return h.hexdigest()
 
 
-def all_digests(overrides: list[str] | None = None) -> dict[str, str]:
+def all_digests(overrides: list[str] | None = None,
+                only: list[str] | None = None) -> dict[str, str]:
     out = {}
     for sname, scen in scenarios().items():
+        if only and sname not in only:
+            continue
         if overrides:
             scen = swarm.apply_overrides(scen, overrides)
         for ctrl in CONTROLLERS:
@@ -75,12 +78,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--check", type=Path, help="compare with the digests in this JSON file")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="scenario override for every run (e.g. engine.threads=2)")
+    ap.add_argument("--scenarios", default=None,
+                    help="comma-separated subset of canonical,crowded,beckers1994")
     args = ap.parse_args(argv)
-    digests = all_digests(args.set)
+    only = args.scenarios.split(",") if args.scenarios else None
+    digests = all_digests(args.set, only)
     if args.out:
         args.out.write_text(json.dumps(digests, indent=1, sort_keys=True) + "\n")
     if args.check:
         ref = json.loads(args.check.read_text())
+        if only:
+            ref = {k: v for k, v in ref.items() if k.split("/")[0] in only}
         bad = sorted(k for k in ref if digests.get(k) != ref[k])
         missing = sorted(set(ref) ^ set(digests))
         print(f"{len(ref) - len(bad)} of {len(ref)} runs identical" +
