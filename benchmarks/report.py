@@ -30,11 +30,18 @@ def stage_table(stages: dict) -> str:
     return head + "\n" + "\n".join(rows)
 
 
-def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict) -> str:
+def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
+               cost: dict | None = None) -> str:
     """The sections measured by the current benchmarks (engine peers, stages, threads)."""
     pe = engine.get("peers")
     m = engine["machine"]
-    out = ["## Where the time goes (`bench_stages.json`)", "",
+    out = ["In the Engine table above, the `bench_engine` row and the full-run wall time are "
+           "of the current engine (bench_engine's load average at its start: "
+           f"{m.get('load_average', [float('nan')])[0]:.1f}), as are the sections below up to "
+           "Scale; the table's other rows, and the Scale and Studies sections, come from "
+           "`bench_scale.json` and `bench_study.json` as last run (the load average in the "
+           "header is bench_scale's), which predate the current engine.", "",
+           "## Where the time goes (`bench_stages.json`)", "",
            f"CPU ns per robot-step of each stage (median of {stages['points'][0]['repeats']} "
            f"runs per point; load average {stages['load_average_start'][0]:.1f} at the start, "
            f"{stages['load_average_end'][0]:.1f} at the end; method in "
@@ -68,6 +75,19 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict) -> str:
                 f"{all(py['final_states_identical'])} |", "",
                 "Over the first steps of a run (robots still apart, pucks still on their grid) "
                 "and including the call into the loop once per record interval.", ""]
+    if cost:
+        out += ["## Cost per robot-step at scale, every built-in controller "
+                "(`bench_cost_ratio.json`)", "",
+                f"CPU ns per robot-step at (10 robots, 490 pucks) and (10,000 robots, 100,000 "
+                f"pucks), median of repeats (load average {cost['load_average_start'][0]:.1f} "
+                f"to {cost['load_average_end'][0]:.1f}); target <= {cost['target']:g}x:", "",
+                "| controller | (10, 490) | (10,000, 100,000) | ratio | met? |",
+                "|---|---:|---:|---:|---|"]
+        for name, r in cost["controllers"].items():
+            out.append(f"| {name} | {r['small']['ns_per_robot_step_cpu']:,.0f} | "
+                       f"{r['large']['ns_per_robot_step_cpu']:,.0f} | {r['ratio_cpu']:.2f}x | "
+                       f"{'yes' if r['met'] else 'no'} |")
+        out.append("")
     if ab:
         out += ["## Before and after the speed work, alternating in one run (`bench_ab.json`)",
                 "", f"Full canonical runs (median of seeds, median of "
@@ -201,9 +221,9 @@ def main() -> None:
     load = lambda name: json.loads((HERE / name).read_text())  # noqa: E731
     text = render(load("bench_scale.json"), load("bench_engine.json"), load("bench_study.json"),
                   load("bench_controllers.json"))
-    ab = load("bench_ab.json") if (HERE / "bench_ab.json").exists() else None
-    new = render_new(load("bench_engine.json"), load("bench_stages.json"), ab,
-                     load("bench_controllers.json"))
+    opt = lambda name: load(name) if (HERE / name).exists() else None  # noqa: E731
+    new = render_new(load("bench_engine.json"), load("bench_stages.json"), opt("bench_ab.json"),
+                     load("bench_controllers.json"), opt("bench_cost_ratio.json"))
     at = text.index("## Scale")
     (HERE.parent / "BENCHMARKS.md").write_text(text[:at] + new + "\n" + text[at:])
 
