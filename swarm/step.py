@@ -422,8 +422,8 @@ class BoundDecide:
     once.
 
     Passed the dispatcher itself, numba looks both up through Python at every call of
-    the loop (hashing the signature's types twice): about 100-200 us per call, i.e. per
-    record interval, which was the largest single cost of a canonical run. numba's
+    the loop (hashing the signature's types twice): about 250 us per call, i.e. per
+    record interval of a run (a call of one step: about 300 us before, 30 us now). numba's
     unboxing asks an argument for ``__wrapper_address__()`` and, if it is a
     ``Dispatcher``, for ``get_compile_result(sig)`` (for the native entry); this object
     answers both from the addresses of the dispatcher's own ``DECIDE_SIG`` overload, so
