@@ -81,13 +81,17 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
                 f"CPU ns per robot-step at (10 robots, 490 pucks) and (10,000 robots, 100,000 "
                 f"pucks), median of repeats (load average {cost['load_average_start'][0]:.1f} "
                 f"to {cost['load_average_end'][0]:.1f}); target <= {cost['target']:g}x:", "",
-                "| controller | (10, 490) | (10,000, 100,000) | ratio | met? |",
-                "|---|---:|---:|---:|---|"]
+                "| controller | (10, 490) | (10,000, 100,000) | ratio | met? | fastest repeats "
+                "(small, large, ratio) |", "|---|---:|---:|---:|---|---|"]
         for name, r in cost["controllers"].items():
+            fast = [1e9 * min(r[k]["all_cpu_s"]) / r[k]["robot_steps"] for k in ("small", "large")]
             out.append(f"| {name} | {r['small']['ns_per_robot_step_cpu']:,.0f} | "
                        f"{r['large']['ns_per_robot_step_cpu']:,.0f} | {r['ratio_cpu']:.2f}x | "
-                       f"{'yes' if r['met'] else 'no'} |")
-        out.append("")
+                       f"{'yes' if r['met'] else 'no'} | {fast[0]:,.0f}, {fast[1]:,.0f}, "
+                       f"{fast[1] / fast[0]:.2f}x |")
+        out += ["", "On this loaded machine the repeats of the large point differ by up to 27x "
+                "(the CPU seconds of each repeat are in the JSON): the medians are not a "
+                "measure of the engine alone.", ""]
     if ab:
         out += ["## Before and after the speed work, alternating in one run (`bench_ab.json`)",
                 "", f"Full canonical runs (median of seeds, median of "
