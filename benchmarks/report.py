@@ -16,6 +16,96 @@ def _rate(ns: float) -> str:
     return f"{ns:,.0f} ({per_s / 1e6:.2f} M/s)" if per_s >= 1e6 else f"{ns:,.0f} ({per_s / 1e3:.1f} k/s)"
 
 
+def stage_table(stages: dict) -> str:
+    """Markdown table of the per-stage profile: CPU ns per robot-step by stage."""
+    cols = ["grid", "sense", "decide", "track", "move", "grip", "record"]
+    head = ("| controller | robots | pucks | " + " | ".join(cols)
+            + " | sum | production loop |\n|---|---:|---:|" + "---:|" * (len(cols) + 2))
+    rows = []
+    for p in stages["points"]:
+        ns = p["ns_per_robot_step"]
+        rows.append(f"| {p['controller']} | {p['robots']:,} | {p['pucks']:,} | "
+                    + " | ".join(f"{ns[c]:,.0f}" for c in cols)
+                    + f" | {p['with_record_ns']:,.0f} | {p['production_cpu_ns']:,.0f} |")
+    return head + "\n" + "\n".join(rows)
+
+
+def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
+               cost: dict | None = None) -> str:
+    """The sections measured by the current benchmarks (engine peers, stages, threads)."""
+    pe = engine.get("peers")
+    m = engine["machine"]
+    out = ["In the Engine table above, the `bench_engine` row and the full-run wall time are "
+           "of the current engine (bench_engine's load average at its start: "
+           f"{m.get('load_average', [float('nan')])[0]:.1f}), as are the sections below up to "
+           "Scale; the table's other rows, and the Scale and Studies sections, come from "
+           "`bench_scale.json` and `bench_study.json` as last run (the load average in the "
+           "header is bench_scale's), which predate the current engine.", "",
+           "## Where the time goes (`bench_stages.json`)", "",
+           f"CPU ns per robot-step of each stage (median of {stages['points'][0]['repeats']} "
+           f"runs per point; load average {stages['load_average_start'][0]:.1f} at the start, "
+           f"{stages['load_average_end'][0]:.1f} at the end; method in "
+           "`benchmarks/bench_stages.py`: a benchmark-only copy of the loop reads the "
+           "time-stamp counter between stages). `decide` includes the command check; "
+           "`record` (every 60 s: cluster labelling, copies) is spread over the interval's "
+           "robot-steps. `production loop` is the unmodified loop on the same worlds.", "",
+           stage_table(stages), ""]
+    t = stages.get("threads")
+    if t:
+        k = t["threads"]
+        out += [f"`engine.threads = {k}` ({t['controller']}, {t['robots']:,} robots, "
+                f"{t['pucks']:,} pucks, wall time, median of {t['repeats']}): "
+                f"{t['wall_ns_per_robot_step_1']:,.0f} ns per robot-step with one thread, "
+                f"{t[f'wall_ns_per_robot_step_{k}']:,.0f} with {k}: **{t['speedup']:.2f}x** "
+                f"(target 1.6x; load average {t['load_average'][0]:.1f} on "
+                f"{m.get('cpus')} cores); final states identical: {t['same_final_state']}.",
+                ""]
+    if pe:
+        npy, py = pe["numpy"], pe["python_loop"]
+        out += ["## Peers, same scenario, seeds and steps, one run (`bench_engine.json`)", "",
+                "| peer | its robot-steps/s | the engine's over the same steps | engine / peer "
+                "| final states identical |", "|---|---:|---:|---:|---|",
+                f"| plain NumPy step (`numpy_baseline.py`), {npy['steps']} steps | "
+                f"{npy['peer_robot_steps_per_s_cpu']:,.0f} | "
+                f"{npy['engine_robot_steps_per_s_cpu']:,.0f} | {npy['ratio_cpu']:,.0f}x | "
+                f"{all(npy['final_states_identical'])} |",
+                f"| the engine's loop as pure Python (`python_loop.py`, JIT off), "
+                f"{py['steps']} steps | {py['peer_robot_steps_per_s_cpu']:,.0f} | "
+                f"{py['engine_robot_steps_per_s_cpu']:,.0f} | {py['ratio_cpu']:,.0f}x | "
+                f"{all(py['final_states_identical'])} |", "",
+                "Over the first steps of a run (robots still apart, pucks still on their grid) "
+                "and including the call into the loop once per record interval.", ""]
+    if cost:
+        out += ["## Cost per robot-step at scale, every built-in controller "
+                "(`bench_cost_ratio.json`)", "",
+                f"CPU ns per robot-step at (10 robots, 490 pucks) and (10,000 robots, 100,000 "
+                f"pucks), median of repeats (load average {cost['load_average_start'][0]:.1f} "
+                f"to {cost['load_average_end'][0]:.1f}); target <= {cost['target']:g}x:", "",
+                "| controller | (10, 490) | (10,000, 100,000) | ratio | met? | fastest repeats "
+                "(small, large, ratio) |", "|---|---:|---:|---:|---|---|"]
+        for name, r in cost["controllers"].items():
+            fast = [1e9 * min(r[k]["all_cpu_s"]) / r[k]["robot_steps"] for k in ("small", "large")]
+            out.append(f"| {name} | {r['small']['ns_per_robot_step_cpu']:,.0f} | "
+                       f"{r['large']['ns_per_robot_step_cpu']:,.0f} | {r['ratio_cpu']:.2f}x | "
+                       f"{'yes' if r['met'] else 'no'} | {fast[0]:,.0f}, {fast[1]:,.0f}, "
+                       f"{fast[1] / fast[0]:.2f}x |")
+        out += ["", "On this loaded machine the repeats of the large point differ by up to 27x "
+                "(the CPU seconds of each repeat are in the JSON): the medians are not a "
+                "measure of the engine alone.", ""]
+    if ab:
+        out += ["## Before and after the speed work, alternating in one run (`bench_ab.json`)",
+                "", f"Full canonical runs (median of seeds, median of "
+                f"{len(next(iter(ab['controllers'].values()))['rounds'])} alternating rounds; "
+                f"load average {ab['load_average_start'][0]:.1f} to "
+                f"{ab['load_average_end'][0]:.1f}):", "",
+                "| controller | before | after | speed-up |", "|---|---:|---:|---:|"]
+        for name, r in ab["controllers"].items():
+            out.append(f"| {name} | {r['before_robot_steps_per_s_cpu']:,.0f} | "
+                       f"{r['after_robot_steps_per_s_cpu']:,.0f} | {r['speedup']:.2f}x |")
+        out.append("")
+    return "\n".join(out)
+
+
 def render(scale: dict, engine: dict, study: dict, ctrl: dict) -> str:
     m = scale["machine"]
     c, nb, mem, cr = scale["canonical"], scale["numpy_baseline"], scale["memory"], scale["cost_ratio"]
@@ -35,7 +125,8 @@ def render(scale: dict, engine: dict, study: dict, ctrl: dict) -> str:
     return f"""# Benchmarks
 
 Generated by `python benchmarks/report.py` from `benchmarks/bench_scale.json`,
-`bench_engine.json`, `bench_study.json` and `bench_controllers.json`. Machine: this 2-core shared VM ({m['cpu_model']},
+`bench_engine.json`, `bench_stages.json`, `bench_ab.json`, `bench_study.json` and
+`bench_controllers.json`. Machine: this 2-core shared VM ({m['cpu_model']},
 Python {m['python']}, numpy {m['numpy']}, numba {m['numba']}); load average
 {scale['load_average_start'][0]:.2f} when the scale suite started. Times are CPU time of the
 measuring thread (`time.thread_time`) unless said otherwise; every point is a median of
@@ -45,12 +136,16 @@ repeats, and every ratio uses numbers from one run. Single runs on this VM vary 
 ## Commands
 
 ```sh
-python benchmarks/bench_engine.py --out benchmarks/bench_engine.json      # issue 2
+python benchmarks/bench_engine.py --out benchmarks/bench_engine.json
+python benchmarks/bench_stages.py --out benchmarks/bench_stages.json
+git archive <old commit> | (mkdir -p /tmp/before && tar -x -C /tmp/before)
+python benchmarks/bench_ab.py --before /tmp/before --out benchmarks/bench_ab.json
+python benchmarks/run_digests.py --check benchmarks/results/run_digests.json   # identity
 python benchmarks/bench_scale.py --max-s 10 --out benchmarks/bench_scale.json
 python benchmarks/plot_scale.py benchmarks/bench_scale.json benchmarks/bench_scale.png
-python benchmarks/bench_study.py --out benchmarks/bench_study.json        # issue 4
+python benchmarks/bench_study.py --out benchmarks/bench_study.json
 python benchmarks/bench_controllers.py --repeats 9 --out benchmarks/bench_controllers.json
-python benchmarks/bench_khepera.py; python benchmarks/bench_quadruped.py  # issues 5, 6
+python benchmarks/bench_khepera.py; python benchmarks/bench_quadruped.py
 python benchmarks/report.py                                               # this file
 python benchmarks/bench_scale.py --quick --out /tmp/scale.json            # smoke, ~10 s
 ```
@@ -59,8 +154,8 @@ python benchmarks/bench_scale.py --quick --out /tmp/scale.json            # smok
 
 | measure | value | target |
 |---|---|---|
-| robot-steps/s, `bench_engine` (median of {engine['canonical']['repeats']}) | {engine['canonical']['robot_steps_per_s_cpu']:,.0f} | >= 2,000,000 |
-| robot-steps/s, `bench_scale` (median of {len(c['all_robot_steps_per_s_cpu'])}) | {c['robot_steps_per_s_cpu']:,.0f} | >= 2,000,000 |
+| robot-steps/s, `bench_engine` (median of {engine['canonical']['repeats']}) | {engine['canonical']['robot_steps_per_s_cpu']:,.0f} | >= 5,000,000 |
+| robot-steps/s, `bench_scale` (median of {len(c['all_robot_steps_per_s_cpu'])}) | {c['robot_steps_per_s_cpu']:,.0f} | >= 5,000,000 |
 | one full canonical run, wall | {engine['canonical_full_run_wall_s']:.2f} s | |
 | new process to simulating, warm numba cache | {comp['random_walk']['cached_start_s']:.2f} s | <= 3 s |
 | new process, empty cache (compiles everything) | {comp['random_walk']['cold_compile_s']:.1f} s | |
@@ -76,10 +171,10 @@ out. CPU ns per robot-step (robot-steps/s):
 |---:|---:|{'---:|' * len(names)}
 {table}
 
-| target (issue 7) | measured | met? |
+| target | measured | met? |
 |---|---|---|
-| cost per robot-step at (10,000, 100,000) <= 3x the cost at (10, 490) | {', '.join(f"{k} {v['ratio_cpu']:.1f}x" for k, v in cr.items())} | {'; '.join(f"{k}: **{'yes' if v['ratio_cpu'] <= 3 else 'no'}**" for k, v in cr.items())} |
-| canonical >= 2,000,000 robot-steps/s on one core | {c['robot_steps_per_s_cpu']:,.0f} | {'yes' if c['robot_steps_per_s_cpu'] >= 2e6 else 'no'} |
+| cost per robot-step at (10,000, 100,000) <= 2x the cost at (10, 490) | {', '.join(f"{k} {v['ratio_cpu']:.1f}x" for k, v in cr.items())} | {'; '.join(f"{k}: **{'yes' if v['ratio_cpu'] <= 2 else 'no'}**" for k, v in cr.items())} |
+| canonical >= 5,000,000 robot-steps/s on one core | {c['robot_steps_per_s_cpu']:,.0f} | {'yes' if c['robot_steps_per_s_cpu'] >= 5e6 else 'no'} |
 | >= 20x the NumPy baseline, same scenario, same run | {nb['ratio_cpu']:.0f}x | {'yes' if nb['ratio_cpu'] >= 20 else 'no'} |
 | peak memory, 10,000 robots and 100,000 pucks, < 200 MB | {mem['controller']} (the engine's own footprint) {mem['peak_rss_mb']:.1f} MB, whole process ({mem['rss_after_imports_mb']:.1f} MB of it is the interpreter with numpy, numba and the loaded engine); with {others} | {'yes' if mem['peak_rss_mb'] < 200 else 'no'} (engine) |
 
@@ -94,9 +189,8 @@ The whole-arena concentration detectors cannot be O(1): each robot needs exact c
 pucks in five sectors. Below 7,000 pucks they are counted by brute force (branch-free SIMD,
 ~1.1 ns per puck and robot), above it by the grid method (row by row: puck-by-puck tests only
 in the cells a sector edge crosses, read from cell-ordered positions, and prefix counts for the
-runs of cells between them): O(sqrt(pucks)) per robot for the five sectors together, as issue 7
-asks ("sub-linear"), about 27 us per robot at 100,000 pucks (brute force: 110 us). What keeps
-the heaviest controller within 3x nonetheless is that it reads the detectors only when it
+runs of cells between them): O(sqrt(pucks)) per robot for the five sectors together (sub-linear), about 27 us per robot at 100,000 pucks (brute force: 110 us). What keeps
+the heaviest controller's cost per robot-step bounded nonetheless is that it reads the detectors only when it
 chooses a new goal sector (every 3 s, and after a drop) and says so in its command
 (`out[CMD_SENSE]`, docs/engine.md): the engine computes them for a robot about once in 30
 steps, with bit-identical results (tested).
@@ -107,8 +201,8 @@ within it, from the puck grid around the robot): its cost per robot follows the 
 pucks in range, not the arena. That is a different sensor from the chapter's whole-arena
 detector, offered for large arenas; the studies use the whole arena.
 
-No parallel (prange) step is offered: every stage visits robots in index order, which is what
-makes runs identical across drivers and machines.
+Threads (`engine.threads`, default 1): sense, decide and track run over robots in parallel,
+move and grip in index order, with results bit-identical to one thread (docs/engine.md).
 
 ## Studies and other packages
 
@@ -120,7 +214,7 @@ makes runs identical across drivers and machines.
   {sm['growth_mb_10pct_to_end']:+.2f} MB from 10 % of the runs to the end (results stream to disk).
 - Controllers (`bench_controllers.json`, median of {ctrl['repeats']} seeds): immune_amygdala_advisor
   runs at **{adv_full:.2f}x** random_walk's robot-steps/s over full canonical runs (up to
-  {ctrl['time_limit_s'] / 3600:.0f} h) and {adv_fixed:.2f}x over a fixed number of steps (target >= 0.5x;
+  {ctrl['time_limit_s'] / 3600:.0f} h) and {adv_fixed:.2f}x over a fixed number of steps (target >= 0.7x;
   single seeds range from about 0.5x to 0.75x, by how each run unfolds).
 - Khepera (`docs/results/khepera/bench_khepera.json`): ~830,000 episode steps/s unloaded.
 - Quadruped (`benchmarks/results/quadruped.json`): episodes run 114-168x real time on one core.
@@ -185,6 +279,11 @@ def main() -> None:
     load = lambda name: json.loads((HERE / name).read_text())  # noqa: E731
     text = render(load("bench_scale.json"), load("bench_engine.json"), load("bench_study.json"),
                   load("bench_controllers.json"))
+    opt = lambda name: load(name) if (HERE / name).exists() else None  # noqa: E731
+    new = render_new(load("bench_engine.json"), load("bench_stages.json"), opt("bench_ab.json"),
+                     load("bench_controllers.json"), opt("bench_cost_ratio.json"))
+    at = text.index("## Scale")
+    text = text[:at] + new + "\n" + text[at:]
     if (HERE / "bench_python.json").exists():
         text += render_python(load("bench_python.json"))
     (HERE.parent / "BENCHMARKS.md").write_text(text)

@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from swarm.kernels.fixed import fixed
+from swarm.scenario import PUCK_GRID_MIN_CELLS
 
 
 class PuckGrid(NamedTuple):
@@ -68,7 +69,7 @@ def grid_shape(width: float, height: float, cell: float, n_items: int | None = N
 def make_puck_grid(width: float, height: float, min_cell: float, n_pucks: int,
                    capacity: int, keep_sorted: bool = False) -> PuckGrid:
     """An empty grid; ``keep_sorted`` allocates the cell-ordered copy of positions."""
-    nx, ny = grid_shape(width, height, min_cell, n_pucks)
+    nx, ny = grid_shape(width, height, min_cell, max(n_pucks, PUCK_GRID_MIN_CELLS))
     cell = max(width / nx, height / ny)
     # int32 indices and counts: half the memory of int64, ample for 2**31 pucks
     return PuckGrid(np.zeros(nx * ny, np.int32), np.full((nx * ny, capacity), -1, np.int32),
