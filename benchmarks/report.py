@@ -31,7 +31,7 @@ def stage_table(stages: dict) -> str:
 
 
 def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
-               cost: dict | None = None) -> str:
+               cost: dict | None = None, ab_physics: dict | None = None) -> str:
     """The sections measured by the current benchmarks (engine peers, stages, threads)."""
     pe = engine.get("peers")
     m = engine["machine"]
@@ -92,16 +92,22 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
         out += ["", "On this loaded machine the repeats of the large point differ by up to 27x "
                 "(the CPU seconds of each repeat are in the JSON): the medians are not a "
                 "measure of the engine alone.", ""]
-    if ab:
-        out += ["## Before and after the speed work, alternating in one run (`bench_ab.json`)",
-                "", f"Full canonical runs (median of seeds, median of "
-                f"{len(next(iter(ab['controllers'].values()))['rounds'])} alternating rounds; "
-                f"load average {ab['load_average_start'][0]:.1f} to "
-                f"{ab['load_average_end'][0]:.1f}):", "",
-                "| controller | before | after | speed-up |", "|---|---:|---:|---:|"]
-        for name, r in ab["controllers"].items():
-            out.append(f"| {name} | {r['before_robot_steps_per_s_cpu']:,.0f} | "
-                       f"{r['after_robot_steps_per_s_cpu']:,.0f} | {r['speedup']:.2f}x |")
+    for title, name, data in (("the speed work", "bench_ab.json", ab),
+                              ("the gripper and steering revision (from commit acac092)",
+                               "bench_ab_physics.json", ab_physics)):
+        if not data:
+            continue
+        rounds = next(iter(data["controllers"].values()))["rounds"]
+        out += [f"## Before and after {title}, alternating in one run (`{name}`)",
+                "", f"Full canonical runs (median of seeds, median of {len(rounds)} alternating "
+                f"rounds; load average {data['load_average_start'][0]:.1f} to "
+                f"{data['load_average_end'][0]:.1f}); the ratio of each round in brackets:", "",
+                "| controller | before | after | speed-up (rounds) |", "|---|---:|---:|---:|"]
+        for ctrl_name, r in data["controllers"].items():
+            each = ", ".join(f"{x['after'] / x['before']:.2f}" for x in r["rounds"])
+            out.append(f"| {ctrl_name} | {r['before_robot_steps_per_s_cpu']:,.0f} | "
+                       f"{r['after_robot_steps_per_s_cpu']:,.0f} | {r['speedup']:.2f}x "
+                       f"({each}) |")
         out.append("")
     return "\n".join(out)
 
@@ -140,6 +146,8 @@ python benchmarks/bench_engine.py --out benchmarks/bench_engine.json
 python benchmarks/bench_stages.py --out benchmarks/bench_stages.json
 git archive <old commit> | (mkdir -p /tmp/before && tar -x -C /tmp/before)
 python benchmarks/bench_ab.py --before /tmp/before --out benchmarks/bench_ab.json
+# the same with <old commit> = acac092 (before the gripper and steering revision):
+#   --out benchmarks/bench_ab_physics.json
 python benchmarks/run_digests.py --check benchmarks/results/run_digests.json   # identity
 python benchmarks/bench_scale.py --max-s 10 --out benchmarks/bench_scale.json
 python benchmarks/plot_scale.py benchmarks/bench_scale.json benchmarks/bench_scale.png
@@ -281,7 +289,8 @@ def main() -> None:
                   load("bench_controllers.json"))
     opt = lambda name: load(name) if (HERE / name).exists() else None  # noqa: E731
     new = render_new(load("bench_engine.json"), load("bench_stages.json"), opt("bench_ab.json"),
-                     load("bench_controllers.json"), opt("bench_cost_ratio.json"))
+                     load("bench_controllers.json"), opt("bench_cost_ratio.json"),
+                     opt("bench_ab_physics.json"))
     at = text.index("## Scale")
     text = text[:at] + new + "\n" + text[at:]
     if (HERE / "bench_python.json").exists():
