@@ -194,21 +194,14 @@ class Controller:
         return params
 
 
-class PythonController:
-    """Base for a controller written in plain Python.
+class _ControllerInPython:
+    """What every controller written in Python shares: one row of memory per robot, no
+    parameter checks, and parameters made as ``Controller`` makes them."""
 
-    Subclass it, set ``name``, ``description`` and ``Params``, and implement
-    ``decide`` with the same arguments as the compiled form. The engine runs it
-    through the Python driver, which calls the same compiled kernels for every
-    other stage of the step, so a Python controller and its compiled twin give
-    identical runs.
-    """
-
-    name: str = "python"
     description: str = ""
     Params: type = NamedTuple("NoParams", [])
     compiled = False
-    senses: frozenset = OPTIONAL_SENSES   # optional senses decide reads (see Controller)
+    senses: frozenset = OPTIONAL_SENSES   # optional senses the controller reads
 
     def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
         return np.zeros((n_robots, 1))
@@ -219,11 +212,24 @@ class PythonController:
     def make_params(self, **overrides: Any) -> Any:
         return Controller.make_params(self, **overrides)  # type: ignore[arg-type]
 
+
+class PythonController(_ControllerInPython):
+    """Base for a controller written in plain Python.
+
+    Subclass it, set ``name``, ``description`` and ``Params``, and implement
+    ``decide`` with the same arguments as the compiled form. The engine runs it
+    through the Python driver, which calls the same compiled kernels for every
+    other stage of the step, so a Python controller and its compiled twin give
+    identical runs.
+    """
+
+    name: str = "python"
+
     def decide(self, obs, memory, params, seed, robot, step, out) -> None:  # noqa: ANN001
         raise NotImplementedError
 
 
-class BatchController:
+class BatchController(_ControllerInPython):
     """Base for a controller that decides for every robot at once (NumPy, JAX, ...).
 
     Subclass it, set ``name``, ``description`` and ``Params``, and implement
@@ -237,20 +243,7 @@ class BatchController:
     """
 
     name: str = "batch"
-    description: str = ""
-    Params: type = NamedTuple("NoParams", [])
-    compiled = False
     batch = True
-    senses: frozenset = OPTIONAL_SENSES   # optional senses decide_batch reads
-
-    def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
-        return np.zeros((n_robots, 1))
-
-    def validate(self, params: Any) -> None:
-        return None
-
-    def make_params(self, **overrides: Any) -> Any:
-        return Controller.make_params(self, **overrides)  # type: ignore[arg-type]
 
     def decide_batch(self, obs: np.ndarray, memory: np.ndarray, params: np.ndarray,
                      seed: int, step: int, out: np.ndarray) -> None:
