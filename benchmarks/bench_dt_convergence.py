@@ -2,10 +2,15 @@
 
     python benchmarks/bench_dt_convergence.py --out benchmarks/bench_dt_convergence.json
     python benchmarks/bench_dt_convergence.py --quick          # smoke run, a few seconds
+    python benchmarks/bench_dt_convergence.py --coupled ...    # control period = dt
 
-For each controller (random_walk, concentration) and each time step
+For each controller (random_walk, concentration) and each integration step
 dt, dt/2, dt/4 of the canonical scenario, the same seeds are run for a fixed
-simulated time, and per run we measure:
+simulated time. The controllers' period (``time.control_period_s``) stays at the
+coarsest dt, so what changes is the numerical integration alone (moves, contacts,
+the swept scoop); ``--coupled`` lets the control period fall with dt instead,
+which also changes the model (how often the robots sense and decide, and the
+discrete tracking law). Per run we measure:
 
 - pick-ups per simulated hour and drops per simulated hour;
 - time to one cluster, as the restricted mean (a run that has not finished at
@@ -42,14 +47,16 @@ DT_DIVISORS = (1, 2, 4)
 
 
 def one_run(controller: str, dt: float, hours: float, seed: int,
-            overrides: tuple[str, ...] = ()) -> dict:
+            overrides: tuple[str, ...] = (), control_period: float | None = None) -> dict:
+    period = [] if control_period is None else [f"time.control_period_s={control_period!r}"]
     s = swarm.apply_overrides(swarm.Scenario(), [f"time.dt={dt!r}",
                                                  f"time.limit_s={hours * 3600.0!r}",
-                                                 *overrides])
+                                                 *period, *overrides])
     res = swarm.run(s, controller, seed=seed)
     h = res.n_steps * dt / 3600.0
     rec = res.records
-    return {"controller": controller, "dt": dt, "seed": seed, "hours": hours,
+    return {"controller": controller, "dt": dt, "control_period": control_period,
+            "seed": seed, "hours": hours,
             "pickups_per_h": res.events["pickups"] / h, "drops_per_h": res.events["drops"] / h,
             "time_to_one_cluster_min": (res.foraging_time_s if not res.censored
                                         else hours * 3600.0) / 60.0,
@@ -125,32 +132,37 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--cache", type=Path, default=None,
                     help="JSON-lines file of finished runs (resumable)")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--coupled", action="store_true",
+                    help="the control period falls with dt (default: held at the coarsest dt)")
     ap.add_argument("--quick", action="store_true", help="2 seeds, 0.1 h: a smoke run")
     a = ap.parse_args(argv)
     if a.quick:
         a.seeds, a.hours = 2, 0.1
     controllers = tuple(c.strip() for c in a.controllers.split(",") if c.strip())
     dts = [a.dt / k for k in DT_DIVISORS]
+    period = None if a.coupled else a.dt
     done: dict = {}
     if a.cache is not None and a.cache.exists():
         for line in a.cache.read_text().splitlines():
             r = json.loads(line)
-            done[(r["controller"], r["dt"], r["seed"], r["hours"])] = r
+            done[(r["controller"], r["dt"], r.get("control_period"), r["seed"], r["hours"])] = r
     rows = []
     t0 = time.perf_counter()
     for c in controllers:
         for dt in dts:
             for seed in range(a.first_seed, a.first_seed + a.seeds):
-                key = (c, dt, seed, a.hours)
+                key = (c, dt, period, seed, a.hours)
                 if key not in done:
-                    done[key] = one_run(c, dt, a.hours, seed, tuple(a.overrides))
+                    done[key] = one_run(c, dt, a.hours, seed, tuple(a.overrides), period)
                     if a.cache is not None:
                         with a.cache.open("a") as f:
                             f.write(json.dumps(done[key]) + "\n")
                 rows.append(done[key])
     result = {"command": "python benchmarks/bench_dt_convergence.py "
                          f"--seeds {a.seeds} --hours {a.hours} --dt {a.dt}"
+                         + (" --coupled" if a.coupled else "")
                          + "".join(f" --set {o}" for o in a.overrides),
+              "control_period_s": period,
               "seeds": [a.first_seed, a.first_seed + a.seeds - 1], "hours": a.hours,
               "dts": dts, "overrides": a.overrides,
               "summary": summarise(rows, controllers, dts),

@@ -113,7 +113,8 @@ def tsc_read_cost(n):
 
 def _timed_advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rgrid,
                       scratch, memory, cparams, mask_ones, ticks):
-    """``swarm.step._advance_py`` with the ticks of each stage added to ``ticks[k]``."""
+    """``swarm.step._advance_py`` with the ticks of each stage added to ``ticks[k]`` (one
+    control period per step, as in the profiled scenarios)."""
     obs = scratch.obs
     cmd = scratch.cmd
     status = scratch.status
@@ -145,10 +146,10 @@ def _timed_advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgr
         t3 = _rdtsc()
         track_all(wp, robots, cmd)
         t4 = _rdtsc()
-        move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
+        move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status, True)
         t5 = _rdtsc()
         grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
-                 scratch.settle)
+                 scratch.settle, True)
         t6 = _rdtsc()
         ticks[0] += t1 - t0
         ticks[1] += t2 - t1

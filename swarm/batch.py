@@ -2,13 +2,15 @@
 
 A batch controller's ``decide_batch(obs, memory, params, seed, step, out)`` reads
 every robot's observation row ``obs (n, OBS_SIZE)`` and writes every command row
-``out (n, CMD_SIZE)`` in place, with NumPy or any array library. The rest of the
-step stays compiled and runs in two calls per step::
+``out (n, CMD_SIZE)`` in place, with NumPy or any array library, once per control
+period (``step`` counts control periods). The rest stays compiled and runs in two
+calls per control period of one step (one more call per further step)::
 
     prepare_step(step)    robot grid; sense_all; cmd rows pre-filled (NaN, senses)
     decide_batch(...)     Python: memory and cmd of every robot
     finish_step(step)     check_all (first faulting robot and its code); track_all,
-                          move_all, grip_all; then prepare_step(step + 1)
+                          move_all, grip_all; prepare_step(step + 1) when it opens
+                          the next control period
 
 Both calls go through the compiled overload's entry point, bound once per world
 (``BatchStepper``): the dispatcher's type resolution of the world's structs costs
@@ -75,24 +77,31 @@ def prepare_step(step, wp, robots, pucks, obst, pgrid, rgrid, scratch, mask_ones
 
 @njit(cache=True, _nrt=False)
 def finish_step(step, sense_next, wp, robots, pucks, obst, pgrid, rgrid, scratch, mask_ones):
-    """Check the commands of ``step``, then track, move and grip; 1 when the step was
-    taken, 0 on a fault (``status`` names robot, code and step). With ``sense_next``
-    and nothing to stop for (a fault, a reached goal, a full puck-grid cell), the
-    next step's sense stage follows in the same call."""
+    """Step ``step``: at the first step of a control period, check the commands and
+    track them; then move and grip. 1 when the step was taken, 0 on a fault
+    (``status`` names robot, code and step). With ``sense_next``, when the next step
+    opens a control period and nothing stops the run (a fault, a reached goal, a full
+    puck-grid cell), its sense stage follows in the same call."""
     status = scratch.status
     cmd = scratch.cmd
-    robot, fault = check_all(cmd, wp.v_max, wp.omega_max)
-    if fault != 0:
-        status[0] = STATUS_FAULT
-        status[1] = robot
-        status[2] = fault
-        status[3] = step
-        return 0
-    track_all(wp, robots, cmd)
-    move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
+    per = int(wp.control_steps)
+    tick = step % per == 0
+    if tick:
+        robot, fault = check_all(cmd, wp.v_max, wp.omega_max)
+        if fault != 0:
+            status[0] = STATUS_FAULT
+            status[1] = robot
+            status[2] = fault
+            status[3] = step
+            return 0
+        track_all(wp, robots, cmd)
+    else:
+        build_robot_grid(robots, rgrid, mask_ones)   # prepare_step built it at the tick
+    move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status, tick)
     grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
-             scratch.settle)
-    if sense_next and status[0] == STATUS_OK and pgrid.shape[2] == 0:
+             scratch.settle, tick)
+    if sense_next and (step + 1) % per == 0 and status[0] == STATUS_OK and \
+            pgrid.shape[2] == 0:
         prepare_step(step + 1, wp, robots, pucks, obst, pgrid, rgrid, scratch, mask_ones)
     return 1
 
@@ -144,20 +153,23 @@ def batch_advance(ctrl: Any, stepper: BatchStepper, step0: int, n_steps: int, me
     status = sc.status
     obs, cmd, seed = sc.obs, sc.cmd, world.seed
     decide = ctrl.decide_batch
+    per = int(world.wp.control_steps)
     done = 0
-    stepper.prepare(step0)
+    if step0 % per == 0:
+        stepper.prepare(step0)
     for s in range(n_steps):
         step = step0 + s
-        status[4] = -1
-        status[5] = step
-        try:
-            decide(obs, memory, cparams, seed, step, cmd)
-        except Exception as exc:  # noqa: BLE001 - reported as a fault with its step
-            status[0] = STATUS_FAULT
-            status[1] = -1
-            status[2] = FAULT_RAISED
-            status[3] = step
-            return done, exc
+        if step % per == 0:
+            status[4] = -1
+            status[5] = step
+            try:
+                decide(obs, memory, cparams, seed, step // per, cmd)
+            except Exception as exc:  # noqa: BLE001 - reported as a fault with its step
+                status[0] = STATUS_FAULT
+                status[1] = -1
+                status[2] = FAULT_RAISED
+                status[3] = step
+                return done, exc
         done += stepper.finish(step, s + 1 < n_steps)
         if status[0] != STATUS_OK or world.pgrid.shape[2] != 0:
             break

@@ -1,8 +1,10 @@
 """The contract between the engine and a controller.
 
-Every step the engine fills one observation row per robot, calls the
-controller's ``decide`` once per robot in index order, and reads one command
-row back. Rows are flat ``float64`` arrays whose layout is fixed by the index
+Every control period (``time.control_period_s``, one integration step
+``time.dt`` unless set) the engine fills one observation row per robot, calls
+the controller's ``decide`` once per robot in index order, and reads one command
+row back; the command is held over the period's integration steps (moves and the
+swept scoop run at every step). Rows are flat ``float64`` arrays whose layout is fixed by the index
 constants below, so a compiled controller can be handed to the compiled step
 loop as a first-class function of one fixed signature (``DECIDE_SIG``): one
 cached loop then serves every controller, plugins included.
@@ -19,7 +21,7 @@ or any array library; ``swarm.batch`` runs it between the compiled stages.
 - ``params``  (n_params,)   the controller's parameters as a flat array
 - ``seed``    int           the run seed, for ``swarm.kernels.rng`` draws
 - ``robot``   int           the robot index
-- ``step``    int           the step counter (time = step * dt)
+- ``step``    int           the control step counter (time = step * obs[OBS_DT])
 - ``out``     (CMD_SIZE,)   the command, written by the controller
 
 Randomness must come from ``rng.uniform(seed, stream, robot, step, draw)``
@@ -29,8 +31,8 @@ Commands: ``out[CMD_MODE]`` is ``MODE_HEADING`` (track the absolute world
 heading ``out[CMD_HEADING]`` at reference speed ``out[CMD_SPEED]`` with the
 Kanayama law) or ``MODE_VELOCITY`` (apply ``out[CMD_V]``, ``out[CMD_OMEGA]``
 directly; both are clipped to the robot's limits). ``out[CMD_GRIP]`` is
-``GRIP_KEEP`` (do nothing), ``GRIP_PICK`` (scoop a puck if one fits the
-gripper now) or ``GRIP_DROP`` (put the held puck down at the gripper point).
+``GRIP_KEEP`` (do nothing), ``GRIP_PICK`` (scoop the first puck the gripper
+meets during the period) or ``GRIP_DROP`` (put the held puck down at the gripper point).
 ``out[CMD_SENSE]`` is the bit mask of the optional senses the robot needs at
 the next step (``SENSE_BITS``); the engine fills it with every sense the
 controller declares before each call, so a controller that never writes it
@@ -69,9 +71,9 @@ OBS_TIME = 18            # s
 OBS_HAS_GOAL = 19        # 1 where the scenario has a goal point, else 0
 OBS_GOAL_BEARING = 20    # rad, goal bearing relative to heading, in (-pi, pi]
 OBS_GOAL_DISTANCE = 21   # m, distance to the goal (0 without a goal)
-OBS_BLOCKED = 22         # 1 if the last move was clipped by a collision
-OBS_GRIP_EVENT = 23      # 1 if the scoop just released its pucks by itself (Beckers mode)
-OBS_DT = 24              # s, time step
+OBS_BLOCKED = 22         # 1 if a move of the last control period was clipped by a collision
+OBS_GRIP_EVENT = 23      # 1 if the scoop released its pucks by itself in the last period (Beckers)
+OBS_DT = 24              # s, the control period (time between two decides)
 OBS_V_MAX = 25           # m/s
 OBS_OMEGA_MAX = 26       # rad/s
 OBS_SECTOR_HALF = 27     # rad, half-width of one sensor sector

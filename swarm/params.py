@@ -26,7 +26,7 @@ class WorldParams(NamedTuple):
     robot_radius: float     # m, R [seed]
     v_max: float            # m/s [default]
     omega_max: float        # rad/s [default]
-    dt: float               # s [default]
+    dt: float               # s, integration step [default]
     k_x: float              # 1/s, Kanayama [lit]
     k_y: float              # 1/m^2, Kanayama [lit]
     k_theta: float          # 1/m, Kanayama [lit]
@@ -51,6 +51,8 @@ class WorldParams(NamedTuple):
     sense_mask: float       # bit mask of the optional senses the controller reads (SENSE_BITS)
     conc_range: float       # m counted by the concentration detectors; inf: whole arena [seed]
     conc_local: float       # 1 if that range's square covers at most a quarter of the arena
+    control_steps: float    # integration steps per control period (sense, decide, track)
+    control_dt: float       # s, the control period: control_steps * dt
 
 
 def gripper_offset(robot_radius: float, r_puck: float) -> float:
@@ -80,6 +82,13 @@ def steps_per(seconds: float, dt: float) -> int:
     return max(1, int(round(seconds / dt)))
 
 
+def control_steps(s: Scenario) -> int:
+    """Integration steps per control period (``time.control_period_s`` / ``time.dt``, 1
+    when no period is given)."""
+    t = s.time
+    return 1 if t.control_period_s is None else int(round(t.control_period_s / t.dt))
+
+
 def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParams:
     """Flatten a validated scenario into kernel parameters; ``senses`` are the optional
     senses the controller reads (``swarm.controller.OPTIONAL_SENSES``)."""
@@ -87,6 +96,7 @@ def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParam
     rc = s.sensors.concentration_range
     beckers = s.gripper.mode == "beckers"
     g = s.goal
+    k = control_steps(s)
     return WorldParams(
         width=float(s.arena.width),
         height=float(s.arena.height),
@@ -97,7 +107,7 @@ def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParam
         k_x=float(s.tracking.k_x),
         k_y=float(s.tracking.k_y),
         k_theta=float(s.tracking.k_theta),
-        max_lead=float(s.tracking.max_lead_steps * s.robots.v_max * s.time.dt),
+        max_lead=float(s.tracking.max_lead_steps * s.robots.v_max * k * s.time.dt),
         ir_reach=float(R + s.sensors.ir_range),
         sector_half=math.radians(s.sensors.sector_width_deg) / 2.0,
         r_puck=float(r),
@@ -119,4 +129,6 @@ def world_params(s: Scenario, senses: frozenset = OPTIONAL_SENSES) -> WorldParam
         conc_range=math.inf if rc is None else float(rc),
         conc_local=1.0 if rc is not None and (2.0 * rc) ** 2 <= 0.25 * s.arena.width
         * s.arena.height else 0.0,
+        control_steps=float(k),
+        control_dt=float(k * s.time.dt),
     )

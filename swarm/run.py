@@ -156,16 +156,19 @@ class World:
         return sc.obs.copy()
 
     def act(self, cmd: np.ndarray) -> None:
-        """Apply commands ``(n, CMD_SIZE)`` for one step: track, move, grip (no decide)."""
+        """Apply commands ``(n, CMD_SIZE)`` for one control period (no decide): track them,
+        then move and grip at each of its steps."""
         sc = self.scratch
         sc.cmd[:] = cmd
-        build_robot_grid(self.robots, self.rgrid, self.mask_ones)
         track_all(self.wp, self.robots, sc.cmd)
-        move_all(self.wp, self.robots, self.obst, self.rgrid, sc.cand, sc.events, sc.status)
-        grip_all(self.wp, self.robots, self.pucks, self.obst, self.pgrid, sc.cmd, sc.events,
-                 sc.near, sc.settle)
-        if self.pgrid.shape[2] != 0:
-            self.rebuild_puck_grid()
+        for k in range(int(self.wp.control_steps)):
+            build_robot_grid(self.robots, self.rgrid, self.mask_ones)
+            move_all(self.wp, self.robots, self.obst, self.rgrid, sc.cand, sc.events,
+                     sc.status, k == 0)
+            grip_all(self.wp, self.robots, self.pucks, self.obst, self.pgrid, sc.cmd,
+                     sc.events, sc.near, sc.settle, k == 0)
+            if self.pgrid.shape[2] != 0:
+                self.rebuild_puck_grid()
 
     def rebuild_puck_grid(self) -> None:
         """Rebuild the puck grid, doubling its capacity until nothing overflows."""

@@ -130,7 +130,10 @@ class Robots(_Section):
 
 
 class Time(_Section):
-    dt: float = Field(0.1, gt=0, le=1.0, description="s, step [default]")
+    dt: float = Field(0.1, gt=0, le=1.0, description="s, integration step [default]")
+    control_period_s: float | None = Field(
+        None, gt=0, le=1.0, description="s, the controllers' period: sense, decide and track "
+        "once per period, commands held in between; a whole multiple of dt; none: dt [default]")
     limit_s: float = Field(8 * 3600.0, gt=0, le=MAX_LIMIT_S,
                            description="s, a run past it is censored [default]")
     record_every_s: float = Field(60.0, gt=0, description="s, record interval [seed]; "
@@ -141,6 +144,12 @@ class Time(_Section):
         if self.record_every_s < self.dt:
             raise ValueError(f"record_every_s: {self.record_every_s} s is shorter than one "
                              f"step (time.dt = {self.dt} s); valid: >= {self.dt} s")
+        if self.control_period_s is not None:
+            k = self.control_period_s / self.dt
+            if abs(k - round(k)) > 1e-9 * k or round(k) < 1:
+                raise ValueError(f"control_period_s: {self.control_period_s} s is not a whole "
+                                 f"multiple of time.dt = {self.dt} s; valid: k x {self.dt} s, "
+                                 "k = 1, 2, ...")
         steps = self.limit_s / self.dt
         if steps > MAX_STEPS:
             raise ValueError(f"limit_s / dt: {self.limit_s} s / {self.dt} s = {steps:.3g} steps "
@@ -216,7 +225,8 @@ class Tracking(_Section):
     k_y: float = Field(64.0, ge=0, description="1/m^2, Kanayama [lit]")
     k_theta: float = Field(16.0, ge=0, description="1/m, Kanayama [lit]")
     max_lead_steps: float = Field(
-        2.0, gt=0, description="reference lead before re-anchoring, in v_max*dt [default]")
+        2.0, gt=0, description="reference lead before re-anchoring, in v_max x control period "
+        "[default]")
 
 
 class Clusters(_Section):
@@ -321,10 +331,12 @@ class Scenario(_Section):
                              f"one puck diameter ({2 * r:.4g} m) and the robot's diameter "
                              f"({2 * R:.4g} m)" + ("" if name == "scoop_width" else
                                                    f"; tolerance in [0, {R / r - 1:.4g}]"))
-        if self.robots.omega_max * self.time.dt >= math.pi:
-            raise ValueError(f"robots.omega_max: {self.robots.omega_max} rad/s x time.dt "
-                             f"{self.time.dt} s must be < pi (a step turns less than half "
-                             "a turn)")
+        period = self.time.control_period_s or self.time.dt
+        if self.robots.omega_max * period >= math.pi:
+            name = "time.control_period_s" if self.time.control_period_s else "time.dt"
+            raise ValueError(f"robots.omega_max: {self.robots.omega_max} rad/s x {name} "
+                             f"{period} s must be < pi (a control period turns less than "
+                             "half a turn)")
         if self.robots.start_poses is not None:
             if len(self.robots.start_poses) != self.robots.count:
                 raise ValueError(f"robots.start_poses: {len(self.robots.start_poses)} poses "

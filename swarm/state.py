@@ -27,8 +27,8 @@ class Robots(NamedTuple):
     omega: np.ndarray         # (n,) rad/s applied               owner: track
     holding: np.ndarray       # (n,) int64 pucks held            owner: grip
     held: np.ndarray          # (n, capacity) int64 puck ids, -1 owner: grip
-    blocked: np.ndarray       # (n,) int64, last move clipped    owner: move
-    grip_event: np.ndarray    # (n,) int64, scoop released       owner: grip
+    blocked: np.ndarray       # (n,) int64, a move of the control period clipped  owner: move
+    grip_event: np.ndarray    # (n,) int64, scoop released in the control period  owner: grip
     ref_xy: np.ndarray        # (n, 2) m, Kanayama reference     owner: track
     ref_theta: np.ndarray     # (n,) rad                         owner: track
     ref_cs: np.ndarray        # (n, 2) cos, sin of ref_theta      owner: track
@@ -40,6 +40,11 @@ class Robots(NamedTuple):
     start_xy: np.ndarray      # (n, 2) m                         owner: move
     start_cs: np.ndarray      # (n, 2) cos, sin of the start heading owner: move
     move_time: np.ndarray     # (n,) s                           owner: move
+    # the same over the control period so far (one move when it is one step), for the
+    # swept puck-ahead sense: its start pose and the time translated along its arc
+    period_xy: np.ndarray     # (n, 2) m                         owner: move
+    period_cs: np.ndarray     # (n, 2) cos, sin                  owner: move
+    period_move_time: np.ndarray  # (n,) s                       owner: move
 
 
 class Pucks(NamedTuple):
@@ -147,14 +152,18 @@ def initial_state(s: Scenario, wp: WorldParams, seed: int) -> tuple[Robots, Puck
         # np.array copies: a (1, 2) slice is already contiguous, and ascontiguousarray
         # would hand back views that alias each other (found with one robot)
         xy=np.array(poses[:, :2], order="C"), theta=np.array(poses[:, 2]),
-        cs=np.ascontiguousarray(np.stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])], axis=1)),
+        cs=_unit_rows(poses[:, 2]),
         v=np.zeros(n), omega=np.zeros(n), holding=np.zeros(n, np.int64),
         held=np.full((n, cap), -1, np.int64), blocked=np.zeros(n, np.int64),
         grip_event=np.zeros(n, np.int64), ref_xy=np.array(poses[:, :2], order="C"),
         ref_theta=np.zeros(n), ref_cs=np.zeros((n, 2)), ref_valid=np.zeros(n, np.int64),
         path_length=np.zeros(n), min_clearance=np.full(n, np.inf),
-        start_xy=np.array(poses[:, :2], order="C"),
-        start_cs=np.ascontiguousarray(np.stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])],
-                                               axis=1)),
-        move_time=np.zeros(n))
+        start_xy=np.array(poses[:, :2], order="C"), start_cs=_unit_rows(poses[:, 2]),
+        move_time=np.zeros(n), period_xy=np.array(poses[:, :2], order="C"),
+        period_cs=_unit_rows(poses[:, 2]), period_move_time=np.zeros(n))
     return robots, pucks, obst
+
+
+def _unit_rows(theta: np.ndarray) -> np.ndarray:
+    """(n, 2) rows cos, sin of theta, C-contiguous (a fresh array each call)."""
+    return np.ascontiguousarray(np.stack([np.cos(theta), np.sin(theta)], axis=1))

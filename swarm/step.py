@@ -201,16 +201,19 @@ def track_robot(i, wp, robots, cmd):
         sr = ref_cs[i, 1]
         v, w = kanayama_cs(x, y, cs[i, 0], cs[i, 1], ref_xy[i, 0], ref_xy[i, 1], cr, sr,
                            v_r, 0.0, wp.k_x, wp.k_y, wp.k_theta)
-        ref_xy[i, 0] += v_r * wp.dt * cr
-        ref_xy[i, 1] += v_r * wp.dt * sr
+        ref_xy[i, 0] += v_r * wp.control_dt * cr
+        ref_xy[i, 1] += v_r * wp.control_dt * sr
     robots.v[i] = clip(v, -wp.v_max, wp.v_max)
     robots.omega[i] = clip(w, -wp.omega_max, wp.omega_max)
 
 
 @njit(cache=True, _nrt=False)
-def move_all(wp, robots, obst, rgrid, cand, events, status):
+def move_all(wp, robots, obst, rgrid, cand, events, status, fresh):
     """The 'move' stage: exact arcs, clipped before any overlap; path statistics and the
-    start pose and translating time of each move (for the swept gripper)."""
+    start pose and translating time of each move (for the swept gripper) and of the
+    control period so far (for the swept puck-ahead sense). ``fresh``: the first step of
+    a control period (``blocked`` then restarts; it says whether any move of the period
+    was clipped)."""
     R = wp.robot_radius
     reach = 2.0 * R + 2.0 * wp.v_max * wp.dt
     xy = robots.xy
@@ -224,6 +227,9 @@ def move_all(wp, robots, obst, rgrid, cand, events, status):
     start_xy = robots.start_xy
     start_cs = robots.start_cs
     move_time = robots.move_time
+    period_xy = robots.period_xy
+    period_cs = robots.period_cs
+    period_move_time = robots.period_move_time
     circles = obst.circles
     rects = obst.rects
     start = rgrid.start
@@ -251,7 +257,16 @@ def move_all(wp, robots, obst, rgrid, cand, events, status):
         start_cs[i, 1] = cs[i, 1]
         move_time[i] = frac * wp.dt
         blocked = 1 if frac < 1.0 else 0
-        rblocked[i] = blocked
+        if fresh:
+            period_xy[i, 0] = x
+            period_xy[i, 1] = y
+            period_cs[i, 0] = cs[i, 0]
+            period_cs[i, 1] = cs[i, 1]
+            period_move_time[i] = 0.0
+            rblocked[i] = blocked
+        elif blocked:
+            rblocked[i] = 1
+        period_move_time[i] += frac * wp.dt
         events[EVENT_CLIPPED] += blocked
         path_length[i] += math.sqrt((x1 - x) * (x1 - x) + (y1 - y) * (y1 - y))
         xy[i, 0] = x1
@@ -286,30 +301,34 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
     status = scratch.status
     n = robots.xy.shape[0]
     done = 0
+    per = int(wp.control_steps)
     for s in range(n_steps):
         step = step0 + s
+        tick = step % per == 0
         build_robot_grid(robots, rgrid, mask_ones)
-        sense_all(step, wp, scratch.sector_geom, scratch.sector_edges, scratch.sector_lookup,
-                  robots, pucks, obst, pgrid, rgrid, obs, scratch.ws, scratch.near,
-                  scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums, cmd)
-        for i in range(n):
-            for k in range(cmd.shape[1]):
-                cmd[i, k] = math.nan            # a slot decide does not write is caught
-            cmd[i, CMD_SENSE] = wp.sense_mask   # every declared sense, unless decide clears it
-            status[4] = i
-            status[5] = step
-            decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])
-            f = check_command(cmd[i], wp.v_max, wp.omega_max)
-            if f != 0:
-                status[0] = STATUS_FAULT
-                status[1] = i
-                status[2] = f
-                status[3] = step
-                return done
-        track_all(wp, robots, cmd)
-        move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
+        if tick:
+            sense_all(step, wp, scratch.sector_geom, scratch.sector_edges,
+                      scratch.sector_lookup, robots, pucks, obst, pgrid, rgrid, obs, scratch.ws,
+                      scratch.near, scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums,
+                      cmd)
+            for i in range(n):
+                for k in range(cmd.shape[1]):
+                    cmd[i, k] = math.nan            # a slot decide does not write is caught
+                cmd[i, CMD_SENSE] = wp.sense_mask   # every declared sense, unless cleared
+                status[4] = i
+                status[5] = step
+                decide(obs[i], memory[i], cparams, seed, i, step // per, cmd[i])
+                f = check_command(cmd[i], wp.v_max, wp.omega_max)
+                if f != 0:
+                    status[0] = STATUS_FAULT
+                    status[1] = i
+                    status[2] = f
+                    status[3] = step
+                    return done
+            track_all(wp, robots, cmd)
+        move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status, tick)
         grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
-                 scratch.settle)
+                 scratch.settle, tick)
         done += 1
         if status[0] != STATUS_OK or pgrid.shape[2] != 0:
             return done  # a fault, a reached goal, or a full grid cell to be grown
@@ -366,27 +385,31 @@ def _advance_threads_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, p
     faults = tscratch.faults
     n = robots.xy.shape[0]
     done = 0
+    per = int(wp.control_steps)
     for s in range(n_steps):
         step = step0 + s
+        tick = step % per == 0
         build_robot_grid(robots, rgrid, mask_ones)
-        sense_all_threads(step, wp, scratch.sector_geom, scratch.sector_edges,
-                          scratch.sector_lookup, robots, pucks, obst, pgrid, rgrid, obs,
-                          tscratch.ws, tscratch.near, tscratch.conc_dirs, tscratch.conc_spans,
-                          tscratch.conc_sums, cmd)
-        status[4] = -1
-        status[5] = step
-        decide_all_threads(decide, step, seed, wp, obs, memory, cparams, cmd, faults)
-        for i in range(n):
-            if faults[i] != 0:
-                status[0] = STATUS_FAULT
-                status[1] = i
-                status[2] = faults[i]
-                status[3] = step
-                return done
-        track_all_threads(wp, robots, cmd)
-        move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status)
+        if tick:
+            sense_all_threads(step, wp, scratch.sector_geom, scratch.sector_edges,
+                              scratch.sector_lookup, robots, pucks, obst, pgrid, rgrid, obs,
+                              tscratch.ws, tscratch.near, tscratch.conc_dirs,
+                              tscratch.conc_spans, tscratch.conc_sums, cmd)
+            status[4] = -1
+            status[5] = step
+            decide_all_threads(decide, step // per, seed, wp, obs, memory, cparams, cmd,
+                               faults)
+            for i in range(n):
+                if faults[i] != 0:
+                    status[0] = STATUS_FAULT
+                    status[1] = i
+                    status[2] = faults[i]
+                    status[3] = step
+                    return done
+            track_all_threads(wp, robots, cmd)
+        move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status, tick)
         grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
-                 scratch.settle)
+                 scratch.settle, tick)
         done += 1
         if status[0] != STATUS_OK or pgrid.shape[2] != 0:
             return done

@@ -72,7 +72,7 @@ class Episodes:
 
     def metadata(self, base: dict) -> dict:
         """An environment's metadata with this world's frame rate (one frame a step)."""
-        return {**base, "render_fps": max(1, round(1.0 / self.sim.world.wp.dt))}
+        return {**base, "render_fps": max(1, round(1.0 / self.sim.world.wp.control_dt))}
 
     def info(self) -> dict:
         sim = self.sim

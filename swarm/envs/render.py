@@ -27,7 +27,7 @@ class FrameRenderer:
         frame = {"robot_xy": w.robots.xy, "robot_theta": w.robots.theta,
                  "puck_xy": w.pucks.xy, "puck_cluster": w.labels, "puck_level": w.pucks.level}
         draw_arena(self.ax, self.scenario, frame,
-                   title=f"t = {sim.step_count * w.wp.dt:.1f} s, {sim.n_clusters} clusters")
+                   title=f"t = {sim.step_count * w.wp.control_dt:.1f} s, {sim.n_clusters} clusters")
         self.fig.canvas.draw()
         return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
 

@@ -91,14 +91,14 @@ def observation_bounds(wp: Any, n_pucks: int, width: float, height: float, max_s
     put(OBS_THETA, -math.pi, math.pi)
     put(OBS_V, -wp.v_max, wp.v_max)
     put(OBS_OMEGA, -wp.omega_max, wp.omega_max)
-    put(OBS_TIME, 0.0, max_steps * wp.dt)
+    put(OBS_TIME, 0.0, max_steps * wp.control_dt)
     put(OBS_HAS_GOAL, 0.0, 1.0)
     put(OBS_GOAL_BEARING, -math.pi, math.pi)
     put(OBS_GOAL_DISTANCE, 0.0, diag)
     put(OBS_BLOCKED, 0.0, 1.0)
     put(OBS_GRIP_EVENT, 0.0, 1.0)
-    for slot, value in ((OBS_DT, wp.dt), (OBS_V_MAX, wp.v_max), (OBS_OMEGA_MAX, wp.omega_max),
-                        (OBS_SECTOR_HALF, wp.sector_half),
+    for slot, value in ((OBS_DT, wp.control_dt), (OBS_V_MAX, wp.v_max),
+                        (OBS_OMEGA_MAX, wp.omega_max), (OBS_SECTOR_HALF, wp.sector_half),
                         (OBS_GRIP_MODE, 1.0 if wp.gripper_mode == MODE_BECKERS else 0.0)):
         put(slot, value, value)
     return lo, hi
@@ -194,19 +194,23 @@ class ForagingSim:
         at = self.step_count
         if self.goal_reached:
             raise RuntimeError("the goal was reached: reset the episode before stepping on")
-        self.stepper.finish(at, True)
-        if status[0] == STATUS_FAULT:
-            robot, code = int(status[1]), int(status[2])
-            row = w.scratch.cmd[robot].tolist()
-            status[0] = 0
-            raise ControllerError(f"robot {robot}, step {at}: the command {FAULT_MESSAGES[code]}:"
-                                  f" {row}")
+        per = int(w.wp.control_steps)
+        for step in range(at * per, (at + 1) * per):   # one control period
+            self.stepper.finish(step, True)
+            if status[0] == STATUS_FAULT:
+                robot, code = int(status[1]), int(status[2])
+                row = w.scratch.cmd[robot].tolist()
+                status[0] = 0
+                raise ControllerError(f"robot {robot}, step {at}: the command "
+                                      f"{FAULT_MESSAGES[code]}: {row}")
+            if w.pgrid.shape[2] != 0:
+                w.rebuild_puck_grid()
+                if (step + 1) % per == 0 and status[0] != STATUS_GOAL:
+                    self.stepper.prepare(step + 1)
+            if status[0] == STATUS_GOAL:
+                self.goal_reached = True
+                break
         self.step_count += 1
-        if status[0] == STATUS_GOAL:
-            self.goal_reached = True
-        if w.pgrid.shape[2] != 0:
-            w.rebuild_puck_grid()
-            self.stepper.prepare(self.step_count)
         self.measure()
 
 

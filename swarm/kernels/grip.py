@@ -26,8 +26,9 @@ would cross a wall or a static obstacle is refused (the robot keeps its puck,
 
 Beckers mode [lit]: the scoop collects every puck it meets, up to ``capacity =
 threshold - 1`` (several in one move if they come one after another); when one
-more comes, all held pucks are put down in the scoop, at the end pose's gripper
-point (stacked on what they overlap), or, when a puck's disc there would cross a
+more comes, all held pucks are put down in the scoop, at the gripper point of the
+moment it came in (stacked on what they overlap; so where they land does not
+depend on dt), or, when a puck's disc there would cross a
 wall or an obstacle, on top of the puck that came in (a floor puck, so inside);
 the sweep ends and ``grip_event`` is raised so the controller backs off and turns.
 
@@ -274,9 +275,19 @@ def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
             if not beckers:
                 return
             sigma_min = sq
-        else:  # Beckers: one more than the scoop holds -> leave them all in the scoop
-            gx = robots.xy[i, 0] + m * robots.cs[i, 0]
-            gy = robots.xy[i, 1] + m * robots.cs[i, 1]
+        else:  # Beckers: one more than the scoop holds -> leave them all in the scoop,
+            # where the gripper point was when q came in (q on the mouth line, off the
+            # axis by its robot-frame y then; the heading turned by 2 atan(omega sigma / 2))
+            qx = pucks.xy[q, 0]
+            qy = pucks.xy[q, 1]
+            _, yq = path_point(c * (qx - x) + s * (qy - y), -s * (qx - x) + c * (qy - y),
+                               v, w, sq)
+            h = 0.5 * w * sq
+            den = 1.0 + h * h
+            cd = (1.0 - h * h) / den
+            sd = 2.0 * h / den
+            gx = qx + yq * (s * cd + c * sd)
+            gy = qy - yq * (c * cd - s * sd)
             if static_clearance(gx, gy, wp.width, wp.height, obst.circles,
                                 obst.rects) < wp.r_puck:
                 gx = pucks.xy[q, 0]   # the scoop pokes through a wall or an obstacle:
@@ -289,9 +300,13 @@ def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
 
 
 @njit(cache=True, _nrt=False)
-def grip_all(wp, robots, pucks, obst, pgrid, cmd, events, near, queue):
+def grip_all(wp, robots, pucks, obst, pgrid, cmd, events, near, queue, fresh):
     """The 'grip' stage for every robot in index order; held pucks ride at the gripper.
 
+    The commands are held over the control period: a pick sweeps every step until a
+    puck is caught, a drop happens at the first step. ``fresh``: the first step of a
+    control period, when ``grip_event`` restarts; after a Beckers release the scoop
+    stays idle until the next period, when the controller has seen it.
     near (n_pucks,) and queue (n_pucks,) are scratch buffers.
     """
     beckers = wp.gripper_mode == MODE_BECKERS
@@ -302,8 +317,10 @@ def grip_all(wp, robots, pucks, obst, pgrid, cmd, events, near, queue):
     held = robots.held
     puck_xy = pucks.xy
     for i in range(xy.shape[0]):
-        robots.grip_event[i] = 0
-        if beckers or (cmd[i, CMD_GRIP] == GRIP_PICK and holding[i] < cap):
+        if fresh:
+            robots.grip_event[i] = 0
+        if (beckers and robots.grip_event[i] == 0) or \
+                (not beckers and cmd[i, CMD_GRIP] == GRIP_PICK and holding[i] < cap):
             _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
         gx = xy[i, 0] + wp.gripper_offset * cs[i, 0]
         gy = xy[i, 1] + wp.gripper_offset * cs[i, 1]

@@ -225,20 +225,22 @@ def puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near):
     beyond it along the heading (``R + r <= x <= R + r + ahead_reach``) and
     within the half-angle seen from the centre (``|y| <= x tan(angle)``). A
     puck is ahead when it lies in the zone now or the zone passed over it during
-    the translating part of the last move (so the reading does not depend on
-    dt). The nearest is the closest to the centre now, ties to the lowest index.
+    the translating part of the last control period's path (one arc, the commands
+    being held, so the reading does not depend on dt; approximate only when a move
+    of the period was clipped). The nearest is the closest to the centre now, ties
+    to the lowest index.
     """
     near_x = wp.gripper_offset
     far_x = wp.gripper_offset + wp.ahead_reach
     tan_a = wp.ahead_tan
-    T = robots.move_time[i]
+    T = robots.period_move_time[i]
     v = robots.v[i]
     w = robots.omega[i]
     sweep = T > 0.0 and (v != 0.0 or w != 0.0)
-    sx = robots.start_xy[i, 0]
-    sy = robots.start_xy[i, 1]
-    sc = robots.start_cs[i, 0]
-    ss = robots.start_cs[i, 1]
+    sx = robots.period_xy[i, 0]
+    sy = robots.period_xy[i, 1]
+    sc = robots.period_cs[i, 0]
+    ss = robots.period_cs[i, 1]
     sigma_end = -1.0   # computed when a puck can have met the zone
     count = 0
     best = -1
@@ -392,13 +394,13 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
             for k in range(N_SECTORS):
                 obs[i, OBS_CONC + k] /= total
     # around the zone's centre: its far corners, plus the path of that centre in the
-    # last move, its on-the-spot remainder included (a puck the zone passed over lies
+    # last control period, its on-the-spot remainder included (a puck the zone passed over lies
     # within this reach now)
     far = wp.gripper_offset + wp.ahead_reach
     mid = 0.5 * (wp.gripper_offset + far)
     half_len = 0.5 * wp.ahead_reach
     reach = math.sqrt(half_len * half_len + far * far * wp.ahead_tan * wp.ahead_tan) + \
-        robots.move_time[i] * abs(rv[i]) + wp.dt * abs(romega[i]) * mid
+        robots.period_move_time[i] * abs(rv[i]) + wp.control_dt * abs(romega[i]) * mid
     n_near = pucks_around(x + mid * c, y + mid * s, reach, holder, g_counts, g_items,
                           g_shape, g_cell, near)
     n_ahead, nearest = puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near)
@@ -421,7 +423,7 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
     obs[i, OBS_TIME] = t
     obs[i, OBS_BLOCKED] = blocked[i]
     obs[i, OBS_GRIP_EVENT] = grip_event[i]
-    obs[i, OBS_DT] = wp.dt
+    obs[i, OBS_DT] = wp.control_dt
     obs[i, OBS_V_MAX] = wp.v_max
     obs[i, OBS_OMEGA_MAX] = wp.omega_max
     obs[i, OBS_SECTOR_HALF] = wp.sector_half

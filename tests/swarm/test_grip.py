@@ -198,12 +198,37 @@ def test_beckers_mode_holds_two_and_releases_all_on_the_third():
     assert w.robots.holding[0] == 2      # the second puck entered
     for _ in range(2):
         w.act(cmd(v=0.1))
-    # the third would enter: the two are left in the scoop, on top of each other and of
-    # the third (1.5 cm behind the gripper point, overlapping), and the event is raised
+    # the third would enter: the two are left in the scoop where the gripper point was
+    # as it came in (on the axis: on the third, not 0.5 cm on at the end of the step),
+    # on top of each other and of the third, and the event is raised
     assert w.robots.holding[0] == 0 and w.robots.grip_event[0] == 1
     assert (w.pucks.holder == -1).all()
-    assert np.allclose(w.pucks.xy[:2], [0.55 + G, 0.5]) and np.allclose(w.pucks.xy[2], pucks[2])
+    assert np.allclose(w.pucks.xy[:2], pucks[2]) and np.allclose(w.pucks.xy[2], pucks[2])
     assert w.pucks.level.tolist() == [1, 2, 0]
+
+
+def test_a_beckers_release_leaves_the_pucks_where_the_gripper_was_as_the_next_came_in():
+    from scipy.optimize import brentq
+    # threshold 2: one held, the second releases it; a curved 5 cm step, the second puck
+    # 4 mm off the path of the gripper point
+    x0, y0, th0, v, w_ = 0.5, 0.5, 0.0, 0.1, 0.6
+    gx1, gy1, _ = gripper_at(x0, y0, th0, v, w_, 0.05)
+    gx2, gy2, th2 = gripper_at(x0, y0, th0, v, w_, 0.35)
+    second = (gx2 - 0.004 * math.sin(th2), gy2 + 0.004 * math.cos(th2))
+    w = world([(x0, y0, th0)], [(gx1, gy1), second],
+              gripper={"mode": "beckers", "beckers_threshold": 2}, time={"dt": 0.5})
+    w.act(cmd(v=v, w=w_))
+    assert w.scratch.events[3] == 1 and w.robots.holding[0] == 0
+
+    def mouth_x(t):                       # robot-frame x of the second puck at time t
+        x, y, th = gripper_at(x0, y0, th0, v, w_, t)
+        cx, cy = x - G * math.cos(th), y - G * math.sin(th)
+        return (second[0] - cx) * math.cos(th) + (second[1] - cy) * math.sin(th) - G
+
+    t_in = brentq(mouth_x, 0.1, 0.5, xtol=1e-14)
+    gx, gy, _ = gripper_at(x0, y0, th0, v, w_, t_in)
+    assert w.pucks.xy[0] == pytest.approx([gx, gy], abs=1e-9)
+    assert w.pucks.level.tolist() == [1, 0]   # 4 mm from the second: on top of it
 
 
 def test_a_beckers_release_at_a_wall_goes_onto_the_entering_puck():
