@@ -32,7 +32,8 @@ heading ``out[CMD_HEADING]`` at reference speed ``out[CMD_SPEED]`` with the
 Kanayama law) or ``MODE_VELOCITY`` (apply ``out[CMD_V]``, ``out[CMD_OMEGA]``
 directly; both are clipped to the robot's limits). ``out[CMD_GRIP]`` is
 ``GRIP_KEEP`` (do nothing), ``GRIP_PICK`` (scoop the first puck the gripper
-meets during the period) or ``GRIP_DROP`` (put the held puck down at the gripper point).
+meets during the period) or ``GRIP_DROP`` (put the held puck down at the gripper
+point, where the robot is as it decides).
 ``out[CMD_SENSE]`` is the bit mask of the optional senses the robot needs at
 the next step (``SENSE_BITS``); the engine fills it with every sense the
 controller declares before each call, so a controller that never writes it

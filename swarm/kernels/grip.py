@@ -19,7 +19,8 @@ scooped; the robot passes over it. A puck on the mouth line at the start of a
 forward move (one just put down there) enters at once.
 
 Tsankova mode [seed]: the sweep runs on ``GRIP_PICK`` with an empty gripper.
-``GRIP_DROP`` puts the held puck down at the gripper point, one level above the
+``GRIP_DROP`` puts the held puck down at the gripper point of the pose the
+control period started from (where the controller decided), one level above the
 highest floor puck it overlaps (centre distance < 2 r); a put-down whose disc
 would cross a wall or a static obstacle is refused (the robot keeps its puck,
 ``EVENT_DROPS_REFUSED``).
@@ -304,9 +305,10 @@ def grip_all(wp, robots, pucks, obst, pgrid, cmd, events, near, queue, fresh):
     """The 'grip' stage for every robot in index order; held pucks ride at the gripper.
 
     The commands are held over the control period: a pick sweeps every step until a
-    puck is caught, a drop happens at the first step. ``fresh``: the first step of a
-    control period, when ``grip_event`` restarts; after a Beckers release the scoop
-    stays idle until the next period, when the controller has seen it.
+    puck is caught, a drop happens once, at the pose the period started from.
+    ``fresh``: the first step of a control period, when ``grip_event`` restarts; after
+    a Beckers release the scoop stays idle until the next period, when the controller
+    has seen it.
     near (n_pucks,) and queue (n_pucks,) are scratch buffers.
     """
     beckers = wp.gripper_mode == MODE_BECKERS
@@ -322,15 +324,19 @@ def grip_all(wp, robots, pucks, obst, pgrid, cmd, events, near, queue, fresh):
         if (beckers and robots.grip_event[i] == 0) or \
                 (not beckers and cmd[i, CMD_GRIP] == GRIP_PICK and holding[i] < cap):
             _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
-        gx = xy[i, 0] + wp.gripper_offset * cs[i, 0]
-        gy = xy[i, 1] + wp.gripper_offset * cs[i, 1]
-        if not beckers and cmd[i, CMD_GRIP] == GRIP_DROP and holding[i] > 0:
-            if static_clearance(gx, gy, wp.width, wp.height, obst.circles,
+        if fresh and not beckers and cmd[i, CMD_GRIP] == GRIP_DROP and holding[i] > 0:
+            # at the gripper point of the pose the controller decided at (the period's
+            # start), not of the end of the first move: the puck lands where it was sensed
+            dx = robots.period_xy[i, 0] + wp.gripper_offset * robots.period_cs[i, 0]
+            dy = robots.period_xy[i, 1] + wp.gripper_offset * robots.period_cs[i, 1]
+            if static_clearance(dx, dy, wp.width, wp.height, obst.circles,
                                 obst.rects) >= wp.r_puck:
-                _put_down_all(i, gx, gy, wp, robots, pucks, pgrid, near)
+                _put_down_all(i, dx, dy, wp, robots, pucks, pgrid, near)
                 events[EVENT_DROPS] += 1
             else:
                 events[EVENT_DROPS_REFUSED] += 1
+        gx = xy[i, 0] + wp.gripper_offset * cs[i, 0]
+        gy = xy[i, 1] + wp.gripper_offset * cs[i, 1]
         for a in range(holding[i]):
             q = held[i, a]
             puck_xy[q, 0] = gx

@@ -14,7 +14,9 @@ from swarm.controller import (
     CMD_MODE,
     CMD_SIZE,
     CMD_SPEED,
+    GRIP_DROP,
     GRIP_KEEP,
+    GRIP_PICK,
     MODE_HEADING,
     MODE_VELOCITY,
     OBS_BLOCKED,
@@ -107,6 +109,22 @@ def test_a_held_command_integrates_to_the_one_long_arc():
         assert w.robots.theta[0] == pytest.approx(th, abs=1e-12)
         chords = round(0.1 / dt) * 2 * (0.08 / 0.7) * math.sin(0.7 * dt / 2)  # per step
         assert w.robots.path_length[0] == pytest.approx(chords, rel=1e-9)
+
+
+def test_a_put_down_lands_where_it_was_commanded_at_any_step():
+    # picked up on the first period; the put-down is commanded at the pose the second
+    # period starts from, while driving on: the puck lands at that pose's gripper point
+    for dt in (0.1, 0.025):
+        w = world([(0.5, 0.5, 0.0)], [(0.5 + G + 0.005, 0.5)],
+                  time={"dt": dt, "control_period_s": 0.1})
+        w.act(velocity(0.1, 0.0, GRIP_PICK))
+        assert w.robots.holding[0] == 1
+        x, y, th = w.robots.xy[0, 0], w.robots.xy[0, 1], w.robots.theta[0]
+        w.act(velocity(0.1, 0.4, GRIP_DROP))
+        assert w.robots.holding[0] == 0 and w.scratch.events[1] == 1
+        assert w.pucks.xy[0] == pytest.approx([x + G * math.cos(th), y + G * math.sin(th)],
+                                              abs=1e-12)
+        assert w.robots.xy[0, 0] > x + 0.009             # and the robot drove on
 
 
 def test_puck_ahead_covers_the_whole_period_path():
