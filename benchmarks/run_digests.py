@@ -8,8 +8,11 @@ arena with 12 robots, and the Beckers 1994 scenario), one sha256 over everything
 returns that the world computed: the record arrays (poses, puck positions, levels, holders,
 cluster labels, counts), the event counters (not the puck grid's growths, a property of
 the grid), path lengths, minimum clearances and the number of steps. The committed
-``benchmarks/results/run_digests.json`` holds the digests of the engine before the speed
-work (computed by this script on that code). Short time limits keep the whole set to about a minute.
+``benchmarks/results/run_digests.json`` holds the digests of the model as it stands
+(computed by this script; last regenerated when put-downs moved to the decision pose
+and Beckers' release to the moment the extra puck comes in, which changed every
+Tsankova and Beckers run on purpose; the engine work before that left them alone).
+Short time limits keep the whole set to about a minute.
 """
 
 from __future__ import annotations
