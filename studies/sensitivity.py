@@ -3,7 +3,8 @@
 Question. With the random-walk rules on the canonical task (1.5 m arena, 49
 pucks on a 7 × 7 grid, 2 robots), how does the time until every puck lies in
 one cluster change with the scoop's width, the cruise speed, the puck-ahead
-cone and the time step, and what in the mechanism makes it slow?
+cone, the integration step (numerics, the control period held) and the
+robots' control period (the model), and what in the mechanism makes it slow?
 
 Method. One factor at a time around the canonical setting (``BASE``): each
 row of ``SWEEP`` changes one scenario key or one controller parameter. Every
@@ -74,7 +75,8 @@ FACTORS = {
     "scoop_width": ("scoop opening (puck radii)", 3.0),
     "cruise_speed": ("cruise speed (m/s)", 0.1),
     "ahead_angle": ("puck-ahead half-angle (deg)", 30.0),
-    "dt": ("time step (s)", 0.1),
+    "dt": ("integration step (s), control period 0.1 s", 0.1),
+    "control_period": ("control period (s), integration step 0.05 s", 0.1),
 }
 
 
@@ -87,7 +89,12 @@ SWEEP: tuple[Setting, ...] = (
     *(_scoop(w) for w in (2.5, 3.0, 4.0, 4.8)),
     *(Setting("cruise_speed", v, (), (("cruise_speed", v),)) for v in (0.025, 0.05, 0.1)),
     *(Setting("ahead_angle", a, (f"gripper.ahead_angle_deg={a!r}",)) for a in (10.0, 30.0, 60.0)),
-    *(Setting("dt", d, (f"time.dt={d!r}",)) for d in (0.1, 0.05, 0.025)),
+    # the numerics alone: the robots' control period held at 0.1 s
+    *(Setting("dt", d, (f"time.dt={d!r}", "time.control_period_s=0.1"))
+      for d in (0.1, 0.05, 0.025)),
+    # the robot: how often its controller runs (0.1 s is the canonical setting)
+    *(Setting("control_period", p, ("time.dt=0.05", f"time.control_period_s={p!r}"))
+      for p in (0.05, 0.2)),
 )
 
 
@@ -303,7 +310,7 @@ def summarize(out: str | Path) -> str:
              + ("; SMOKE mode (tiny task, not a result)" if cfg.get("smoke") else ""),
              f"- code: {_common.code_line(man)}", "",
              "One factor at a time around the canonical setting (scoop opening 3 puck radii, "
-             "cruise 0.1 m/s, puck-ahead half-angle 30°, dt 0.1 s).", "",
+             "cruise 0.1 m/s, puck-ahead half-angle 30°, control period and dt 0.1 s).", "",
              "| factor | value | runs | censored | median (min) | 95 % CI | pick-ups traced | "
              f"re-dropped on the same pile | time with ≤ {FEW_CLUSTERS} clusters |",
              "|---|---|---|---|---|---|---|---|---|"]
