@@ -81,12 +81,13 @@ SMOKE = dict(runs=2, generations=(2, 2, 2), world=KheperaParams(steps=60),
 # ---- validation ---------------------------------------------------------------
 
 def validate_run(protocol: str, result: dict, world: KheperaParams, generations: tuple,
-                 n_val: int) -> dict:
+                 n_val: int, regrasp_cost: float = khepera.REGRASP_COST) -> dict:
     """Held-out numbers of one run's final champion (and of its stage champions)."""
     net = khepera.build_network()
-    stages = khepera.stages(protocol, generations, EPISODES, world)
+    stages = khepera.stages(protocol, generations, EPISODES, world,
+                            regrasp_cost=regrasp_cost)
     seeds = heldout_seeds(VALIDATION_ROOT, n_val)
-    final_task = khepera.KheperaTask("outside", world)
+    final_task = khepera.KheperaTask("outside", world, regrasp_cost=regrasp_cost)
     active = np.ones(net.n_modules, dtype=np.bool_)
     row: dict = {}
     for prefix, variation in (("heldout", khepera.HELDOUT_VARIATION),
@@ -259,7 +260,8 @@ def write_summary(out: Path, rows: list[dict], cfg: dict) -> tuple[str, str]:
              f"{EPISODES} episodes; staged/unfrozen {tuple(cfg['generations'])}); episode "
              f"{cfg['steps']} steps of {cfg['dt']} s; validation: {cfg['n_val']} held-out "
              f"episodes (unseen seeds, wider noise) and {cfg['n_val']} twice as long; valid = "
-             f">= 1 object outside in >= {VALID_SHARE:.0%} of the held-out episodes.", "",
+             f">= 1 object outside in >= {VALID_SHARE:.0%} of the held-out episodes; a "
+             f"re-grasp costs {cfg.get('regrasp_cost', khepera.REGRASP_COST):g} fitness.", "",
              "| protocol | valid (held-out) | valid (long) | held-out fitness mean / median "
              "| objects outside / episode | grasp events / episode (max) | best fitness "
              "in evolution (optimistic) |", "|---|---|---|---|---|---|---|"]
@@ -365,7 +367,7 @@ def read_rows(path: Path) -> list[dict]:
 
 def main(out: str | Path, smoke: bool = False, runs: int = RUNS, workers: int = 2,
          executor: str = "process", resume: bool = False, analyse_only: bool = False,
-         progress: bool = True) -> dict:
+         progress: bool = True, regrasp_cost: float = khepera.REGRASP_COST) -> dict:
     """Run (or with ``analyse_only`` re-analyse) the study in ``out``; returns the summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -384,15 +386,19 @@ def main(out: str | Path, smoke: bool = False, runs: int = RUNS, workers: int = 
            "generations_total": int(sum(generations)), "pop_size": int(ga.pop_size),
            "budget": int(ga.pop_size) * int(sum(generations)) * EPISODES,
            "steps": int(world.steps), "dt": float(world.dt), "n_val": n_val,
+           "regrasp_cost": float(regrasp_cost),
            "world": world}
     t0 = time.perf_counter()
     if analyse_only:
         rows = read_rows(out / "results.csv")
         if (out / "manifest.json").exists():       # the command that made the runs
-            cfg["command"] = json.loads((out / "manifest.json").read_text())["command"]
+            made = json.loads((out / "manifest.json").read_text())
+            cfg["command"] = made["command"]
+            cfg["regrasp_cost"] = made.get("regrasp_cost", khepera.REGRASP_COST)
     else:
         specs = [RunSpec("khepera", p, s, str(run_dir(out / p, i)),
-                         khepera.stages(p, generations, EPISODES, world))
+                         khepera.stages(p, generations, EPISODES, world,
+                                        regrasp_cost=regrasp_cost))
                  for i, s in enumerate(seeds) for p in PROTOCOLS]      # interleaved
         results = evolve_batch(specs, ga, executor, workers, resume=resume,
                                progress=progress, desc="khepera runs")
@@ -401,7 +407,8 @@ def main(out: str | Path, smoke: bool = False, runs: int = RUNS, workers: int = 
             i = seeds.index(spec.seed)
             rows.append({"protocol": spec.protocol, "run": i, "seed": spec.seed,
                          "out_dir": spec.out_dir, "best_fitness": r["fitness"],
-                         **validate_run(spec.protocol, r, world, generations, n_val)})
+                         **validate_run(spec.protocol, r, world, generations, n_val,
+                                        regrasp_cost)})
             champions.append({"protocol": spec.protocol, "run": i, "seed": spec.seed,
                               "genome": r["champion"],
                               "stage_fitness": r["stage_fitness"]})
@@ -435,7 +442,10 @@ if __name__ == "__main__":
     ap.add_argument("--resume", action="store_true", help="continue the runs' checkpoints")
     ap.add_argument("--analyse", action="store_true",
                     help="only re-make summary and plots from OUT/results.csv")
+    ap.add_argument("--regrasp-cost", type=float, default=khepera.REGRASP_COST,
+                    help="fitness price of a re-grasp (default %(default)s; a sensitivity "
+                         "check of the verdict)")
     a = ap.parse_args()
     s = main(a.out, smoke=a.smoke, runs=a.runs, workers=a.workers, resume=a.resume,
-             analyse_only=a.analyse)
+             analyse_only=a.analyse, regrasp_cost=a.regrasp_cost)
     print(f"Verdict: {s['verdict']}. {s['text']}")

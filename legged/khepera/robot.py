@@ -72,6 +72,7 @@ FITNESS_WEIGHTS: dict[str, dict[str, float]] = {
                 "sensed": 0.2, "explore": 0.5, "regrasps": -0.25},
 }
 FITNESSES = tuple(FITNESS_WEIGHTS)
+REGRASP_COST = -FITNESS_WEIGHTS["outside"]["regrasps"]   # 0.25 [default]
 
 # episode conditions [default]: evolution draws from TRAIN_VARIATION; validation from
 # the wider HELDOUT_VARIATION on unseen seeds, and on HELDOUT_LONG (twice as long)
@@ -82,11 +83,13 @@ NOMINAL = Variation(sensor_noise=(0.05, 0.05))    # fixed IR noise 0.05, no whee
 
 
 class KheperaTask(NamedTuple):
-    """What a stage evaluates: a fitness name (FITNESSES), the world, the episode variation."""
+    """What a stage evaluates: a fitness name (FITNESSES), the world, the episode variation,
+    and the price of a re-grasp in the fitnesses that count them (``REGRASP_COST``)."""
 
     fitness: str
     params: KheperaParams = KheperaParams()
     variation: Variation = TRAIN_VARIATION
+    regrasp_cost: float = 0.25
 
 
 class EpisodeStats(NamedTuple):
@@ -121,26 +124,31 @@ def _pairs(new: tuple[str, ...], old: tuple[str, ...]) -> tuple[tuple[str, str],
 
 def stages(protocol: str, generations: tuple[int, int, int] = DEFAULT_GENERATIONS,
            episodes: int = DEFAULT_EPISODES, params: KheperaParams = DEFAULT_PARAMS,
-           variation: Variation = TRAIN_VARIATION) -> tuple[Stage, ...]:
+           variation: Variation = TRAIN_VARIATION,
+           regrasp_cost: float = REGRASP_COST) -> tuple[Stage, ...]:
     """Stage list of ``protocol``; "single" runs sum(generations) generations (same budget)."""
     check_params(params)
     check_variation(variation)
+    if not regrasp_cost >= 0:
+        raise ValueError(f"regrasp_cost must be >= 0, got {regrasp_cost}")
+
+    def task(fitness: str) -> KheperaTask:
+        return KheperaTask(fitness, params, variation, float(regrasp_cost))
+
     g1, g2, g3 = (int(g) for g in generations)
     s1 = IR_MODULES + ("wheel_l", "wheel_r")
     s2 = ("barrier", "gripper")
     s3 = ("arm",)
     if protocol == "staged":
-        return (Stage("explore", s1, _pairs(s1, ()),
-                      KheperaTask("explore", params, variation), g1, episodes),
-                Stage("grasp", s2, _pairs(s2, s1), KheperaTask("grasp", params, variation),
-                      g2, episodes),
-                Stage("outside", s3, _pairs(s3, s1 + s2),
-                      KheperaTask("outside", params, variation), g3, episodes))
+        return (Stage("explore", s1, _pairs(s1, ()), task("explore"), g1, episodes),
+                Stage("grasp", s2, _pairs(s2, s1), task("grasp"), g2, episodes),
+                Stage("outside", s3, _pairs(s3, s1 + s2), task("outside"), g3, episodes))
     if protocol == "unfrozen":
-        return unfrozen(stages("staged", generations, episodes, params, variation))
+        return unfrozen(stages("staged", generations, episodes, params, variation,
+                               regrasp_cost))
     if protocol == "single":
-        return (Stage("all", MODULES, _pairs(MODULES, ()),
-                      KheperaTask("outside", params, variation), g1 + g2 + g3, episodes),)
+        return (Stage("all", MODULES, _pairs(MODULES, ()), task("outside"), g1 + g2 + g3,
+                      episodes),)
     raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
 
 
@@ -195,26 +203,33 @@ def fitness_terms(s: EpisodeStats) -> dict[str, float]:
             "outside": float(s.outside)}
 
 
-def fitness_of(name: str, s: EpisodeStats) -> float:
-    """The stage fitness ``name`` of an episode's counts (``FITNESS_WEIGHTS``)."""
+def fitness_of(name: str, s: EpisodeStats, regrasp_cost: float = REGRASP_COST) -> float:
+    """The stage fitness ``name`` of an episode's counts (``FITNESS_WEIGHTS``, a re-grasp
+    priced at ``regrasp_cost`` where the fitness counts them)."""
     if name not in FITNESS_WEIGHTS:
         raise ValueError(f"fitness must be one of {FITNESSES}, got {name!r}")
+    if not regrasp_cost >= 0:
+        raise ValueError(f"regrasp_cost must be >= 0, got {regrasp_cost}")
     terms = fitness_terms(s)
-    return float(sum(w * terms[t] for t, w in FITNESS_WEIGHTS[name].items()))
+    weights = FITNESS_WEIGHTS[name]
+    if "regrasps" in weights:
+        weights = {**weights, "regrasps": -float(regrasp_cost)}
+    return float(sum(w * terms[t] for t, w in weights.items()))
 
 
 def evaluate(genome: np.ndarray, active: np.ndarray, task: KheperaTask, seed: int) -> float:
     """Fitness of one episode (higher is better)."""
     if task.fitness not in FITNESSES:
         raise ValueError(f"fitness must be one of {FITNESSES}, got {task.fitness!r}")
-    return fitness_of(task.fitness, episode(genome, active, task.params, seed, task.variation))
+    return fitness_of(task.fitness, episode(genome, active, task.params, seed, task.variation),
+                      task.regrasp_cost)
 
 
 def episode_report(genome: np.ndarray, active: np.ndarray, task: KheperaTask,
                    seed: int) -> dict[str, float]:
     """Fitness, the explore score and every count of one episode (for validation)."""
     s = episode(genome, active, task.params, seed, task.variation)
-    return {"fitness": fitness_of(task.fitness, s),
+    return {"fitness": fitness_of(task.fitness, s, task.regrasp_cost),
             "explore": fitness_terms(s)["explore"], **{k: float(v) for k, v in
                                                       s._asdict().items()}}
 
@@ -225,7 +240,7 @@ def replay(genome: np.ndarray, active: np.ndarray, task: KheperaTask, seed: int,
     from legged.khepera import draw
 
     s, traj, obj = _run(genome, active, task.params, seed, True, task.variation)
-    f = fitness_of(task.fitness, s)
+    f = fitness_of(task.fitness, s, task.regrasp_cost)
     out = Path(out)
     title = f"Khepera, task {task.fitness}, seed {seed}: fitness {f:.3f}"
     png = draw.trajectory_png(traj, obj, task.params, out.with_suffix(".png"), title)

@@ -57,6 +57,19 @@ def test_a_full_episode_record_sums_its_terms():
         R.fitness_of("carry", s)
 
 
+def test_the_regrasp_price_is_a_task_setting_carried_by_every_stage():
+    s = _stats(grasped=1, grasps=6, outside=1)         # 5 re-grasps
+    assert R.fitness_of("outside", s, 1.0) == pytest.approx(3 + 1 - 5.0)
+    assert R.fitness_of("grasp", s, 0.0) == pytest.approx(1.0)
+    assert R.fitness_of("explore", s, 1.0) == 0.0      # explore counts no grasps
+    with pytest.raises(ValueError, match="regrasp_cost"):
+        R.fitness_of("outside", s, -0.5)
+    for protocol in R.PROTOCOLS:
+        tasks = [st.task for st in R.stages(protocol, (2, 2, 2), 1, regrasp_cost=1.0)]
+        assert {t.regrasp_cost for t in tasks} == {1.0}
+    assert {st.task.regrasp_cost for st in R.stages("staged")} == {R.REGRASP_COST}
+
+
 # ---- hand-written controllers: what a designer means by "explores" ---------------
 
 def _genome(wheels=(0.0, 0.0)):
