@@ -37,8 +37,8 @@ def test_navigation_environments_load_with_one_robot_a_goal_and_no_pucks(env):
 @pytest.mark.parametrize("name", ["concentration", "immune", "immune_amygdala",
                                   "immune_amygdala_advisor"])
 def test_controller_completes_the_canonical_task_in_most_runs(name):
-    # within a simulated day: the 30-run study (docs/results/compare_controllers) finds the
-    # immune navigators done within 8 h in only about 60 % of runs, within 96 h in 28-30
+    # within a simulated day: the 30-run study (docs/results/compare_controllers) finds
+    # concentration and the immune navigators done within 8 h in 24-25 of 30 runs
     day = swarm.apply_overrides(swarm.canonical_scenario(), ["time.limit_s=86400"])
     done = [not swarm.run(day, name, seed=s).censored for s in (0, 1, 2)]
     assert sum(done) >= 2, done
