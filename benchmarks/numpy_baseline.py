@@ -19,9 +19,10 @@ Stages, per step::
     move   exact arc; clipped by bisection before any overlap with a wall or
            a robot (robots in index order against the others' current poses)
     grip   swept scoop (forward only, first puck to enter the mouth, covered pucks
-           stay), put down with stacking (refused through a wall), settling piles,
-           Beckers release in the scoop (on the entering puck at a wall); held
-           pucks follow
+           stay), put down at the gripper point of the pose before the move, with
+           stacking (refused through a wall), settling piles, Beckers release in
+           the scoop where the gripper was as the extra puck came in (on that puck
+           at a wall); held pucks follow (one control period per step)
 
 Scope: walls and robots only (static obstacles raise ``NotImplementedError``).
 The floating-point formulas are the engine's, term for term, so observations
@@ -780,9 +781,15 @@ class NumpyWorld:
                 if not beckers:
                     return
                 sigma_min = best_key[0]
-            else:  # Beckers: one more than the scoop holds -> leave them all in the scoop
-                gx = float(self.xy[i, 0]) + wp.gripper_offset * float(self.cs[i, 0])
-                gy = float(self.xy[i, 1]) + wp.gripper_offset * float(self.cs[i, 1])
+            else:  # Beckers: one more than the scoop holds -> leave them all in the scoop,
+                # at the gripper point of the pose the robot had when that puck came in:
+                # the time of sigma, the arc driven that long from the start pose
+                sq = best_key[0]
+                t = sq if w == 0.0 else 2.0 * math.atan(0.5 * w * sq) / w
+                ddx, ddy = (float(a) for a in arc_displacement(c, s, v, w, t))
+                th = math.atan2(s, c) + w * t
+                gx = x + ddx + wp.gripper_offset * math.cos(th)
+                gy = y + ddy + wp.gripper_offset * math.sin(th)
                 if min(min(gx, wp.width - gx), min(gy, wp.height - gy)) < wp.r_puck:
                     gx, gy = float(self.puck_xy[q, 0]), float(self.puck_xy[q, 1])
                 self._put_down_all(i, gx, gy)
@@ -822,9 +829,10 @@ class NumpyWorld:
             dx = self.puck_xy[floor, 0][None, :] - g0x[idx, None]
             dy = self.puck_xy[floor, 1][None, :] - g0y[idx, None]
             active[idx] |= (dx * dx + dy * dy <= (reach[idx] ** 2)[:, None]).any(axis=1)
-        # where pucks may be put down this step: at a dropping gripper, or (a Beckers
-        # release) on a puck within a sweeping robot's reach
-        put = [(float(gx[j]), float(gy[j]), 0.0) for j in np.flatnonzero(drop)]
+        # where pucks may be put down this step: at a dropping robot's gripper point of
+        # the pose it decided at (before the move), or (a Beckers release) along a
+        # sweeping robot's path
+        put = [(float(g0x[j]), float(g0y[j]), 0.0) for j in np.flatnonzero(drop)]
         if beckers:
             put += [(float(g0x[j]), float(g0y[j]), float(reach[j]))
                     for j in np.flatnonzero(active & sweep)]
@@ -836,7 +844,7 @@ class NumpyWorld:
             if sweep[i]:
                 self._sweep(i, beckers, cap)
             elif drop[i]:
-                gxi, gyi = float(gx[i]), float(gy[i])
+                gxi, gyi = float(g0x[i]), float(g0y[i])
                 if min(min(gxi, wp.width - gxi), min(gyi, wp.height - gyi)) >= wp.r_puck:
                     self._put_down_all(i, gxi, gyi)
                     self.events[1] += 1
