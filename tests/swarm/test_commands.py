@@ -46,7 +46,8 @@ def test_show_config_is_commented_and_loads_back_identically(capsys):
     text = scenario_to_commented_toml(swarm.canonical_scenario())
     lines = text.splitlines()
     assert "width = 1.5 # m [seed]" in lines
-    assert "dt = 0.1 # s, step [default]" in lines
+    assert "dt = 0.1 # s, integration step [default]" in lines
+    assert any(ln.startswith("# control_period_s: not set") for ln in lines)
     assert any(ln.startswith("# grid_spacing: not set") for ln in lines)
     assert any(ln.startswith("# goal: none") for ln in lines)
     assert tomllib.loads(text)["robots"]["count"] == 2

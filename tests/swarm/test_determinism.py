@@ -67,6 +67,6 @@ def test_an_overflowing_puck_grid_changes_nothing(capacity):
     # grid is rebuilt larger; the run must equal one with ample capacity
     s = swarm.apply_overrides(SHORT, ["robots.count=4"])
     tiny = swarm.apply_overrides(s, [f"engine.puck_cell_capacity={capacity}"])
-    small = swarm.run(tiny, "random_walk", seed=8)
+    small = swarm.run(tiny, "random_walk", seed=9)
     assert small.events["puck_grid_growths"] > 0   # the tiny cells really did overflow
-    assert digest(small) == digest(swarm.run(s, "random_walk", seed=8))
+    assert digest(small) == digest(swarm.run(s, "random_walk", seed=9))
