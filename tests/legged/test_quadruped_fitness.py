@@ -101,6 +101,22 @@ def test_a_forward_trot_scores_distance_times_its_phase_score_and_backwards_scor
     assert score(_episode(0.8, fell=True), WALK, DEFAULT) == 0.0
 
 
+def test_the_first_transient_seconds_do_not_count_and_the_next_step_does():
+    clean = _episode(0.8)
+    k = int(round(WALK.transient / clean.dt))           # 1 s of control steps
+    rng = np.random.default_rng(4)
+
+    def scrambled(rows: slice) -> Episode:
+        angles = clean.angles.copy()
+        angles[rows] = STANCE + rng.uniform(-0.3, 0.3, angles[rows].shape)
+        return clean._replace(angles=angles)
+
+    assert phase_score(scrambled(slice(0, k)), WALK, DEFAULT) == \
+        phase_score(clean, WALK, DEFAULT)                 # the start-up is ignored
+    assert phase_score(scrambled(slice(k, k + 10)), WALK, DEFAULT) != \
+        phase_score(clean, WALK, DEFAULT)                 # the window starts right after it
+
+
 def test_a_pace_scores_a_third_of_a_trot_on_the_trot_task():
     # pace lags (0, .5, 0, .5): RF agrees (1), LH and RH are half a cycle off (0)
     trot, pace = _episode(0.8), _episode(0.8, lags=(0.0, 0.5, 0.0, 0.5))
