@@ -66,6 +66,16 @@ def test_a_wall_behind_is_not_seen():
     assert ir(world([(0.05, 0.75, 0.0)])).sum() == 0
 
 
+@pytest.mark.parametrize("radius, seen", [(0.02, True), (0.01, False)])
+def test_a_circle_beyond_the_reach_is_seen_only_when_its_edge_comes_within_it(radius, seen):
+    # centre 1.5 cm past the reach (10.8 cm): a 2 cm radius brings the edge inside, 1 cm
+    # does not; a second circle far away must not lend its numbers to the first
+    ahead = {"kind": "circle", "x": 0.75 + REACH + 0.015, "y": 0.75, "radius": radius}
+    far = {"kind": "circle", "x": 0.2, "y": 0.2, "radius": 0.05}
+    bits = ir(world([(0.75, 0.75, 0.0)], obstacles=[ahead, far])).tolist()
+    assert bits == ([0, 0, 1, 0, 0] if seen else [0, 0, 0, 0, 0])
+
+
 def test_static_circle_and_rotated_rect_are_seen_in_their_sectors():
     circle = {"kind": "circle", "x": 0.75 + 0.09, "y": 0.75, "radius": 0.02}
     assert ir(world([(0.75, 0.75, 0.0)], obstacles=[circle])).tolist() == [0, 0, 1, 0, 0]
