@@ -41,6 +41,7 @@ import numpy as np
 from scipy import stats
 
 import swarm
+from swarm.provenance import code_version
 
 CONTROLLERS = ("random_walk", "concentration")
 DT_DIVISORS = (1, 2, 4)
@@ -120,16 +121,6 @@ def summarise(rows: list[dict], controllers: tuple[str, ...], dts: list[float]) 
     return out
 
 
-def _git_commit() -> str | None:
-    """HEAD of the checkout the benchmark runs from (None outside git)."""
-    import subprocess
-    try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                              check=True, cwd=Path(__file__).parent).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=24, help="runs per (controller, dt)")
@@ -172,7 +163,7 @@ def main(argv: list[str] | None = None) -> dict:
                          f"--seeds {a.seeds} --hours {a.hours} --dt {a.dt}"
                          + (" --coupled" if a.coupled else "")
                          + "".join(f" --set {o}" for o in a.overrides),
-              "control_period_s": period, "commit": _git_commit(),
+              "control_period_s": period, "commit": code_version()["commit"],
               "seeds": [a.first_seed, a.first_seed + a.seeds - 1], "hours": a.hours,
               "dts": dts, "overrides": a.overrides,
               "summary": summarise(rows, controllers, dts),

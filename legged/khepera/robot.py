@@ -89,7 +89,7 @@ class KheperaTask(NamedTuple):
     fitness: str
     params: KheperaParams = KheperaParams()
     variation: Variation = TRAIN_VARIATION
-    regrasp_cost: float = 0.25
+    regrasp_cost: float = REGRASP_COST
 
 
 class EpisodeStats(NamedTuple):

@@ -153,7 +153,6 @@ def test_blocked_says_whether_any_move_of_the_period_was_clipped():
     assert rb.blocked[0] == 1 and sc.events[2] == 1       # still within the same period
     move(True)
     assert rb.blocked[0] == 0                             # a new period starts clear
-    w.sense()
     assert w.sense()[0, OBS_BLOCKED] == 0
 
 
