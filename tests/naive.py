@@ -73,3 +73,27 @@ def sector_centroids_atan2(x: float, y: float, theta: float, xy: np.ndarray, hol
             bearing[k] = math.atan2(math.sin(a), math.cos(a))
             distance[k] = math.hypot(mx - x, my - y)
     return bearing, distance
+
+
+def disc_in_sector_polar(x: float, y: float, theta: float, reach: float, cx: float, cy: float,
+                         cr: float, half_deg: float = 18.0) -> list[float]:
+    """IR bits of a disc (cx, cy, cr) for a robot at (x, y, theta): sector k is hit when the
+    disc's centre lies within cr of the circular sector of radius ``reach`` between bearings
+    c_k - h and c_k + h. Distances from angles: the radial gap when the centre's bearing is
+    inside the sector, else the nearer of the two edge segments."""
+    d = math.hypot(cx - x, cy - y)
+    bits = []
+    for c in SECTOR_CENTRES_DEG:
+        rel = math.degrees(math.atan2(cy - y, cx - x) - theta) - c
+        rel = (rel + 180.0) % 360.0 - 180.0
+        if abs(rel) <= half_deg:
+            gap = max(0.0, d - reach)
+        else:
+            gap = math.inf
+            for edge in (c - half_deg, c + half_deg):
+                a = theta + math.radians(edge)
+                along = min(max((cx - x) * math.cos(a) + (cy - y) * math.sin(a), 0.0), reach)
+                gap = min(gap, math.hypot(cx - x - along * math.cos(a),
+                                          cy - y - along * math.sin(a)))
+        bits.append(1.0 if gap <= cr else 0.0)
+    return bits

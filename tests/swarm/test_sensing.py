@@ -14,7 +14,7 @@ from swarm.controller import (
     OBS_IR,
     OBS_PUCK_AHEAD,
 )
-from tests.naive import sector_counts_atan2
+from tests.naive import disc_in_sector_polar, sector_counts_atan2
 from tests.swarm.worlds import world
 
 R = 0.036
@@ -74,6 +74,50 @@ def test_a_circle_beyond_the_reach_is_seen_only_when_its_edge_comes_within_it(ra
     far = {"kind": "circle", "x": 0.2, "y": 0.2, "radius": 0.05}
     bits = ir(world([(0.75, 0.75, 0.0)], obstacles=[ahead, far])).tolist()
     assert bits == ([0, 0, 1, 0, 0] if seen else [0, 0, 0, 0, 0])
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.4, 1.3, 2.5, -2.0, -0.7])
+def test_a_small_circle_on_a_sectors_middle_ray_is_seen_by_that_sector_alone(theta):
+    # centre 5 mm past the reach on the ray through the sector's middle, radius 1 cm: its
+    # edge is 5 mm inside the reach, and the ray's +-18 deg edges pass 3.5 cm from its
+    # centre, so exactly that sector sees it, whatever the heading
+    for k, bearing in enumerate((72.0, 36.0, 0.0, -36.0, -72.0)):
+        cx, cy = polar(0.75, 0.75, theta, REACH + 0.005, bearing)
+        disc = {"kind": "circle", "x": cx, "y": cy, "radius": 0.01}
+        expected = [0.0] * 5
+        expected[k] = 1.0
+        bits = ir(world([(0.75, 0.75, theta)], obstacles=[disc])).tolist()
+        assert bits == expected, (theta, bearing, bits)
+
+
+@settings(max_examples=300, deadline=None)
+@given(theta=st.floats(-math.pi, math.pi), bearing=st.floats(-100.0, 100.0),
+       beyond=st.floats(-0.02, 0.02), radius=st.floats(0.004, 0.03))
+def test_a_circle_is_seen_by_exactly_the_sectors_it_reaches(theta, bearing, beyond, radius):
+    # reference: distances to each circular sector from angles (tests.naive), no shared code
+    cx, cy = polar(0.75, 0.75, theta, REACH + beyond, bearing)
+    assume(math.hypot(cx - 0.75, cy - 0.75) - radius > R + 1e-3)   # clear of the body
+    expected = disc_in_sector_polar(0.75, 0.75, theta, REACH, cx, cy, radius)
+    for k in range(5):   # a hair off the boundary either way must not decide the case
+        near = disc_in_sector_polar(0.75, 0.75, theta, REACH, cx, cy, radius + 1e-7)
+        far = disc_in_sector_polar(0.75, 0.75, theta, REACH, cx, cy, radius - 1e-7)
+        assume(near[k] == far[k])
+    disc = {"kind": "circle", "x": cx, "y": cy, "radius": radius}
+    assert ir(world([(0.75, 0.75, theta)], obstacles=[disc])).tolist() == expected
+
+
+@pytest.mark.parametrize("offset_deg", [-12.0, 12.0])
+def test_a_circle_just_past_the_arc_near_an_edge_is_seen_at_every_heading(offset_deg):
+    # the disc's centre 3 mm past the arc, 12 deg off the sector's middle: only the arc
+    # part of the sector reaches it (the edge segments end 5.7 mm short of its edge)
+    for theta in np.linspace(-math.pi, math.pi, 36, endpoint=False):
+        for bearing in (72.0, 36.0, 0.0, -36.0, -72.0):
+            cx, cy = polar(0.75, 0.75, theta, REACH + 0.003, bearing + offset_deg)
+            disc = {"kind": "circle", "x": cx, "y": cy, "radius": 0.008}
+            expected = disc_in_sector_polar(0.75, 0.75, theta, REACH, cx, cy, 0.008)
+            assert sum(expected) == 1.0
+            bits = ir(world([(0.75, 0.75, theta)], obstacles=[disc])).tolist()
+            assert bits == expected, (theta, bearing, bits)
 
 
 def test_static_circle_and_rotated_rect_are_seen_in_their_sectors():
