@@ -11,6 +11,7 @@ reached goal (navigation), or the time limit (censored).
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 import time
@@ -64,12 +65,19 @@ class ControllerError(RuntimeError):
     """A controller raised, or returned a non-finite or out-of-range command."""
 
 
-def versions() -> dict[str, str]:
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str], ...]:
     try:
         own = version("swarm-foraging")
     except PackageNotFoundError:  # pragma: no cover - running from a source tree
         own = "unknown"
-    return {"swarm-foraging": own, "numpy": np.__version__, "numba": numba.__version__}
+    return (("swarm-foraging", own), ("numpy", np.__version__), ("numba", numba.__version__))
+
+
+def versions() -> dict[str, str]:
+    """Versions of this package, NumPy and numba (looked up once per process: the package
+    metadata lookup costs about a millisecond, a large share of a short run)."""
+    return dict(_versions())
 
 
 def resolve_controller(controller: Any) -> Any:

@@ -58,6 +58,7 @@ from swarm.controller import (
 from swarm.kernels.collide import clip_move, static_clearance
 from swarm.kernels.grid import CsrGrid, PuckGrid, cell_range, csr_build
 from swarm.kernels.grip import EVENT_CLIPPED, grip_all
+from swarm.kernels.inlining import inlined
 from swarm.kernels.kinematics import clip, kanayama_cs
 from swarm.kernels.sense import sense_all, sense_all_threads
 from swarm.params import WorldParams
@@ -148,7 +149,7 @@ def check_command(out, v_max, omega_max):
     return 0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def track_all(wp, robots, cmd):
     """The 'track' stage: commands to applied (v, omega), clipped to the limits.
 
@@ -158,7 +159,7 @@ def track_all(wp, robots, cmd):
     ``max_lead`` (the robot was blocked), then advances by v_r dt.
     """
     for i in range(robots.xy.shape[0]):
-        track_robot(i, wp, robots, cmd)
+        _track_robot_inlined(i, wp, robots, cmd)
 
 
 @njit(cache=True, _nrt=False, parallel=True)
@@ -207,7 +208,11 @@ def track_robot(i, wp, robots, cmd):
     robots.omega[i] = clip(w, -wp.omega_max, wp.omega_max)
 
 
-@njit(cache=True, _nrt=False)
+# the serial stage's form (the threaded stage calls track_robot itself)
+_track_robot_inlined = inlined(track_robot)
+
+
+@njit(cache=True, _nrt=False, inline='always')
 def move_all(wp, robots, obst, rgrid, cand, events, status, fresh):
     """The 'move' stage: exact arcs, clipped before any overlap; path statistics and the
     start pose and translating time of each move (for the swept gripper) and of the
@@ -283,7 +288,7 @@ def move_all(wp, robots, obst, rgrid, cand, events, status, fresh):
             status[1] = i
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def build_robot_grid(robots, rgrid, mask_ones):
     csr_build(rgrid.start, rgrid.items, rgrid.cell_of, rgrid.fill, rgrid.shape, rgrid.cell,
               robots.xy, mask_ones)
@@ -416,8 +421,34 @@ def _advance_threads_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, p
     return done
 
 
+def _fingerprint(x: Any) -> Any:
+    """What numba's type of ``x`` depends on (arrays: dtype, ndim, layout and flags;
+    tuples: their class and items), at a fraction of the cost of ``numba.typeof``."""
+    if isinstance(x, np.ndarray):
+        f = x.flags
+        return (x.dtype.str, x.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned)
+    if isinstance(x, tuple):
+        return (type(x), *(_fingerprint(v) for v in x))
+    return type(x)
+
+
+_signatures: dict = {}
+
+
 def _loop_signature(wp: WorldParams, robots: Robots, pucks: Pucks, obst: Obstacles,
                     pgrid: PuckGrid, rgrid: CsrGrid, scratch: Scratch) -> types.Signature:
+    """The loop's signature for these arguments; looked up by their fingerprint (typing
+    the structs with ``numba.typeof`` at every run cost about a millisecond)."""
+    key = _fingerprint((wp, robots, pucks, obst, pgrid, rgrid, scratch))
+    sig = _signatures.get(key)
+    if sig is None:
+        sig = _signatures[key] = _typed_loop_signature(wp, robots, pucks, obst, pgrid, rgrid,
+                                                       scratch)
+    return sig
+
+
+def _typed_loop_signature(wp: WorldParams, robots: Robots, pucks: Pucks, obst: Obstacles,
+                          pgrid: PuckGrid, rgrid: CsrGrid, scratch: Scratch) -> types.Signature:
     ty = numba.typeof
     return types.int64(types.FunctionType(DECIDE_SIG), types.int64, types.int64, types.int64,
                        ty(wp), ty(robots), ty(pucks), ty(obst), ty(pgrid), ty(rgrid),

@@ -185,7 +185,7 @@ def puck_grid_build(counts, items, slot, shape, cell, row_prefix, puck_xy, puck_
     return shape[2] == 0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def pucks_around(x, y, reach, puck_holder, g_counts, g_items, g_shape, g_cell, out):
     """Candidate floor pucks for a query of radius ``reach`` around (x, y).
 

@@ -77,7 +77,7 @@ def mouth_entry(x0, y0, v, omega, sigma_end, mouth_x, half):
     return best
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def is_covered(q, wp, pucks, pgrid, buf):
     """A floor puck overlapping q lies higher than q (buf: scratch for the query)."""
     puck_xy = pucks.xy
@@ -97,7 +97,7 @@ def is_covered(q, wp, pucks, pgrid, buf):
     return False
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def first_entry(x, y, c, s, v, omega, T, sigma_min, wp, pucks, pgrid, near, n_near, buf):
     """(puck, sigma) of the first uncovered candidate to enter the mouth at sigma >= sigma_min.
 
@@ -246,7 +246,7 @@ def _put_down_all(i, gx, gy, wp, robots, pucks, pgrid, near):
     robots.holding[i] = 0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue):
     """The scoop along robot i's last move: pick-ups, and Beckers' release."""
     T = robots.move_time[i]
@@ -300,7 +300,7 @@ def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
             return
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def grip_all(wp, robots, pucks, obst, pgrid, cmd, events, near, queue, fresh):
     """The 'grip' stage for every robot in index order; held pucks ride at the gripper.
 

@@ -52,6 +52,7 @@ from swarm.kernels.conc import (
     concentration_counts_near,
 )
 from swarm.kernels.grid import cell_range, puck_grid_sort, pucks_around
+from swarm.kernels.inlining import inlined
 from swarm.kernels.kinematics import (
     path_bound,
     path_line_roots,
@@ -126,7 +127,7 @@ def sector_of(fx, fy, edges, lookup):
     return lookup[m] if front else -1
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def ir_bits(i, x, y, c, s, sector_geom, ws, reach, radius, width, height, circles, rects,
             robot_xy, r_start, r_items, r_shape, r_cell, out, row):
     """Obstacle-in-sector bits of robot i (walls, obstacles, other robots) into
@@ -217,7 +218,7 @@ def path_meets_ahead_zone(x0, y0, v, omega, sigma_end, near_x, far_x, tan_a):
     return False
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near):
     """(count, nearest) of the candidate pucks ``near[:n_near]`` that are ahead.
 
@@ -292,7 +293,7 @@ def pucks_within(px, py, dist, puck_xy, near, n_near):
     return n
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid, obs, ws,
               near, conc_dirs, conc_spans, conc_sums, cmd):
     """Fill one observation row per robot (the 'sense' stage), in index order.
@@ -305,8 +306,8 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
     (5, 2) int64 are scratch buffers (B sector edges).
     """
     for i in range(robots.xy.shape[0]):
-        sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, rgrid,
-                    obs, ws, near, conc_dirs, conc_spans, conc_sums, cmd)
+        _sense_robot_inlined(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid,
+                             rgrid, obs, ws, near, conc_dirs, conc_spans, conc_sums, cmd)
 
 
 @njit(cache=True, _nrt=False, parallel=True)
@@ -438,3 +439,7 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
         obs[i, OBS_HAS_GOAL] = 0.0
         obs[i, OBS_GOAL_BEARING] = 0.0
         obs[i, OBS_GOAL_DISTANCE] = 0.0
+
+
+# the serial stage's form (the threaded stage calls sense_robot itself)
+_sense_robot_inlined = inlined(sense_robot)
