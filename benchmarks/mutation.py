@@ -251,6 +251,38 @@ def core_files(root: Path = REPO, patterns: Sequence[str] = CORE) -> list[str]:
 # ---- which tests cover which module ----------------------------------------------------
 # glob of source files -> globs of test files (first match wins; tests that do not exist
 # in the tree are dropped, so files added later are picked up by the globs)
+#: Survivors examined and found equivalent: no test can tell them from the original,
+#: because the behaviour is the same (or differs on a set of inputs of probability zero).
+#: Keyed by mutant id; each entry says why. ``--summary`` counts them apart.
+EQUIVALENT: dict[str, str] = {
+    "legged/ga.py:186:12+1:int+1:0":
+        "the tournament's running best starts at -2 instead of -1: `best < 0` holds for "
+        "both, so the first draw replaces it either way",
+    "legged/evolve.py:108:15+39:min/max:0":
+        "one block of genomes instead of one per worker: results do not depend on how "
+        "the population is split (by design, tested)",
+    "swarm/replicates.py:518:82+2:int-1:1":
+        "a git call's timeout of 9 s instead of 10 s",
+    "controllers/_motion.py:237:11+1:int-1:1":
+        "`k > 2` -> `k > 1` before `k = 2` on integers: k = 2 either way",
+    "controllers/_motion.py:175:15+12:cmp:0":
+        "`u_sign < 0.5` -> `<= 0.5`: differs only when the uniform draw is exactly 0.5, "
+        "one value in 2**53",
+    "swarm/kernels/collide.py:143:40+7:cmp:0":
+        "the clamp `t > 1.0` -> `t >= 1.0` sets t = 1.0 where it already is 1.0",
+    "swarm/kernels/conc.py:101:38+8:cmp:0":
+        "`fy > 0` -> `fy >= 0` where fx == 0 only adds the direction (0, 0), which passes "
+        "no edge (m = 0) and lookup[0] is -1 for every sector layout",
+    "swarm/kernels/conc.py:317:49+1:int-1:1":
+        "an edge span starting left of the arena gets column -1 instead of 0: the gap "
+        "before it (`a > pos`) stays empty and its cells are resolved from max(a, pos) = 0, "
+        "so the same cells are counted the same way",
+    "swarm/kernels/sense.py:193:11+12:binop:0":
+        "the zone's near edge shifted by 2e-12 m in the crossing test only: a path that "
+        "meets the zone also crosses another edge or ends inside it, and that point counts",
+}
+
+
 TEST_MAP: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("swarm/kernels/clusters.py", ("tests/swarm/test_cluster*.py", "tests/swarm/test_invariants.py",
                                    "tests/swarm/test_results.py")),
@@ -258,25 +290,35 @@ TEST_MAP: tuple[tuple[str, tuple[str, ...]], ...] = (
                               "tests/legged/test_ga*.py", "tests/controllers/test_behaviour.py")),
     ("swarm/kernels/kinematics.py", ("tests/swarm/test_kinematics.py",
                                      "tests/swarm/test_collisions.py",
+                                     "tests/swarm/test_grip.py",
+                                     "tests/swarm/test_puck_ahead.py",
+                                     "tests/swarm/test_control_period.py",
                                      "tests/swarm/test_invariants.py",
                                      "tests/controllers/test_behaviour.py",
-                                     "tests/benchmarks/test_numpy_baseline.py")),
+                                     "tests/benchmarks/test_numpy_baseline.py",
+                                     "tests/controllers/test_golden_runs.py")),
     ("swarm/kernels/collide.py", ("tests/swarm/test_collisions.py",
                                   "tests/swarm/test_invariants.py",
                                   "tests/swarm/test_sens*.py",
-                                  "tests/benchmarks/test_numpy_baseline.py")),
+                                  "tests/benchmarks/test_numpy_baseline.py",
+                                  "tests/controllers/test_golden_runs.py")),
     ("swarm/kernels/grid.py", ("tests/swarm/test_collisions.py", "tests/swarm/test_invariants.py",
-                               "tests/swarm/test_sens*.py",
-                               "tests/benchmarks/test_numpy_baseline.py")),
-    ("swarm/kernels/sense.py", ("tests/swarm/test_sens*.py",
+                               "tests/swarm/test_sens*.py", "tests/swarm/test_grip.py",
+                               "tests/swarm/test_puck_ahead.py",
+                               "tests/swarm/test_conc*.py",
+                               "tests/benchmarks/test_numpy_baseline.py",
+                               "tests/controllers/test_golden_runs.py")),
+    ("swarm/kernels/sense.py", ("tests/swarm/test_sens*.py", "tests/swarm/test_puck_ahead.py",
+                                "tests/swarm/test_conc*.py",
+                                "tests/swarm/test_control_period.py",
                                 "tests/benchmarks/test_numpy_baseline.py",
                                 "tests/controllers/test_golden_runs.py")),
     ("swarm/kernels/grip.py", ("tests/swarm/test_grip.py", "tests/swarm/test_invariants.py",
                                "tests/benchmarks/test_numpy_baseline.py",
                                "tests/controllers/test_golden_runs.py")),
-    ("swarm/kernels/conc.py", ("tests/swarm/test_concentration_scale.py",
-                               "tests/swarm/test_senses.py",
-                               "tests/benchmarks/test_numpy_baseline.py")),
+    ("swarm/kernels/conc.py", ("tests/swarm/test_conc*.py", "tests/swarm/test_sens*.py",
+                               "tests/benchmarks/test_numpy_baseline.py",
+                               "tests/controllers/test_golden_runs.py")),
     ("swarm/step.py", ("tests/swarm/test_collisions.py", "tests/swarm/test_invariants.py",
                        "tests/swarm/test_grip.py", "tests/swarm/test_faults.py",
                        "tests/swarm/test_determinism.py", "tests/swarm/test_control_period.py",
@@ -417,36 +459,54 @@ def select(args: argparse.Namespace, root: Path = REPO) -> list[Mutant]:
 
 
 def summarize(rows: list[dict], root: Path = REPO) -> dict:
-    """Score per group (curated, generated) over the latest result of each mutant."""
+    """Score per group (curated, generated) over the latest result of each mutant.
+
+    A survivor listed in ``EQUIVALENT`` is counted apart (``equivalent``, with its
+    reason); ``score`` is killed / (killed + survived) without them, ``raw_score``
+    counts them as survivors."""
     latest = {}
     for r in rows:
         latest[r["id"]] = r
     groups: dict[str, dict] = {}
     for r in latest.values():
         g = groups.setdefault("curated" if r["kind"] == "curated" else "generated",
-                              {"killed": 0, "survived": 0, "other": 0, "survivors": []})
-        if r["status"] in ("killed", "survived"):
-            g[r["status"]] += 1
+                              {"killed": 0, "survived": 0, "equivalent": 0, "other": 0,
+                               "survivors": [], "equivalents": []})
+        status = r["status"]
+        if status == "survived" and r["id"] in EQUIVALENT:
+            status = "equivalent"
+        if status in ("killed", "survived", "equivalent"):
+            g[status] += 1
         else:
             g["other"] += 1
-        if r["status"] == "survived":
-            g["survivors"].append({k: r[k] for k in ("id", "path", "line", "before", "after",
-                                                     "note", "tests")})
+        keep = {k: r[k] for k in ("id", "path", "line", "before", "after", "tests")}
+        if status == "survived":
+            g["survivors"].append(keep)
+        elif status == "equivalent":
+            g["equivalents"].append({**keep, "why": EQUIVALENT[r["id"]]})
     for g in groups.values():
         n = g["killed"] + g["survived"]
         g["score"] = round(g["killed"] / n, 4) if n else None
+        n_raw = n + g["equivalent"]
+        g["raw_score"] = round(g["killed"] / n_raw, 4) if n_raw else None
     return {"groups": groups, "mutants": len(latest)}
 
 
 def markdown(summary: dict) -> str:
-    lines = ["| group | killed | survived | other | score |", "|---|---|---|---|---|"]
+    lines = ["| group | killed | survived | equivalent | other | score | raw score |",
+             "|---|---|---|---|---|---|---|"]
     for name, g in sorted(summary["groups"].items()):
-        score = "-" if g["score"] is None else f"{100 * g['score']:.1f} %"
-        lines.append(f"| {name} | {g['killed']} | {g['survived']} | {g['other']} | {score} |")
+        pct = ["-" if v is None else f"{100 * v:.1f} %" for v in (g["score"], g["raw_score"])]
+        lines.append(f"| {name} | {g['killed']} | {g['survived']} | {g['equivalent']} | "
+                     f"{g['other']} | {pct[0]} | {pct[1]} |")
     lines += ["", "Survivors:", ""]
     for name, g in sorted(summary["groups"].items()):
-        for s in g["survivors"]:
-            lines.append(f"- `{s['id']}` ({name}): `{s['before']}` -> `{s['after']}`")
+        for m in g["survivors"]:
+            lines.append(f"- `{m['id']}` ({name}): `{m['before']}` -> `{m['after']}`")
+    lines += ["", "Equivalent:", ""]
+    for _, g in sorted(summary["groups"].items()):
+        for m in g["equivalents"]:
+            lines.append(f"- `{m['id']}`: `{m['before']}` -> `{m['after']}`: {m['why']}")
     return "\n".join(lines)
 
 
