@@ -17,5 +17,6 @@ from numba import njit
 
 
 def inlined(kernel):
-    """``kernel`` (an ``@njit`` dispatcher) as a function numba inlines into its callers."""
-    return njit(_nrt=False, inline="always")(kernel.py_func)
+    """``kernel`` (an ``@njit`` dispatcher) as a function numba inlines into its callers
+    (with numba's JIT disabled, the plain Python function)."""
+    return njit(_nrt=False, inline="always")(getattr(kernel, "py_func", kernel))
