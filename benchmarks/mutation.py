@@ -277,6 +277,9 @@ EQUIVALENT: dict[str, str] = {
         "an edge span starting left of the arena gets column -1 instead of 0: the gap "
         "before it (`a > pos`) stays empty and its cells are resolved from max(a, pos) = 0, "
         "so the same cells are counted the same way",
+    "swarm/kernels/rng.py:173:77+2:drop-minus:0":
+        "the NumPy draw helper builds its per-robot prefix table for at least two robots "
+        "instead of one (`initial=1`): a longer table of the same values",
     "swarm/kernels/sense.py:193:11+12:binop:0":
         "the zone's near edge shifted by 2e-12 m in the crossing test only: a path that "
         "meets the zone also crosses another edge or ends inside it, and that point counts",
@@ -433,9 +436,11 @@ def load_results(path: Path) -> list[dict]:
 
 def _done_keys(rows: Iterable[dict], retry_survivors: bool = False) -> set[tuple[str, str]]:
     """(id, file sha) of the mutants not to run again: errors always run again, and
-    survivors too with ``retry_survivors`` (after tests were added)."""
+    survivors too with ``retry_survivors`` (after tests were added), except those
+    examined and listed in ``EQUIVALENT``."""
     again = ("error", "survived") if retry_survivors else ("error",)
-    return {(r["id"], r["file_sha"]) for r in rows if r.get("status") not in again}
+    return {(r["id"], r["file_sha"]) for r in rows
+            if r.get("status") not in again or r["id"] in EQUIVALENT}
 
 
 def select(args: argparse.Namespace, root: Path = REPO) -> list[Mutant]:

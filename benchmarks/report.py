@@ -40,7 +40,9 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
            f"{m.get('load_average', [float('nan')])[0]:.1f}), as are the sections below up to "
            "Scale; the table's other rows, and the Scale and Studies sections, come from "
            "`bench_scale.json` and `bench_study.json` as last run (the load average in the "
-           "header is bench_scale's), which predate the current engine.", "",
+           "header is bench_scale's; bench_scale's canonical rate is over several seeds' "
+           "full runs, so it differs from bench_engine's). Each JSON holds its own machine "
+           "and load readings.", "",
            "## Where the time goes (`bench_stages.json`)", "",
            f"CPU ns per robot-step of each stage (median of {stages['points'][0]['repeats']} "
            f"runs per point; load average {stages['load_average_start'][0]:.1f} at the start, "
@@ -187,10 +189,12 @@ out. CPU ns per robot-step (robot-steps/s):
 | peak memory, 10,000 robots and 100,000 pucks, < 200 MB | {mem['controller']} (the engine's own footprint) {mem['peak_rss_mb']:.1f} MB, whole process ({mem['rss_after_imports_mb']:.1f} MB of it is the interpreter with numpy, numba and the loaded engine); with {others} | {'yes' if mem['peak_rss_mb'] < 200 else 'no'} (engine) |
 
 Where the cost goes at scale: every neighbour query (robot contacts, IR, scoop, puck ahead,
-cluster ahead, cluster labelling) goes through cell lists and costs O(1) per robot, so the step
-of a controller that reads only local senses (random_walk, which declares no concentration
-sensing: `Controller.senses`, docs/engine.md) costs about the same per robot from 10 to 10,000
-robots. Each scale point is timed after {scale['config'].get('warmup_steps', 0)} untimed steps
+cluster ahead, cluster labelling) goes through cell lists and costs O(1) work per robot, so the
+step of a controller that reads only local senses (random_walk, which declares no concentration
+sensing: `Controller.senses`, docs/engine.md) does the same work per robot from 10 to 10,000
+robots; its time per robot-step still grows at the largest sizes by memory traffic (each
+robot's cells and pucks come from memory rather than cache: the stage table above, grip and
+sense at 10,000 robots). Each scale point is timed after {scale['config'].get('warmup_steps', 0)} untimed steps
 (the first touches of a freshly built world are a construction cost).
 
 The whole-arena concentration detectors cannot be O(1): each robot needs exact counts of all
