@@ -263,6 +263,8 @@ EQUIVALENT: dict[str, str] = {
         "the population is split (by design, tested)",
     "swarm/replicates.py:518:82+2:int-1:1":
         "a git call's timeout of 9 s instead of 10 s",
+    "swarm/replicates.py:518:82+2:int+1:0":
+        "a git call's timeout of 11 s instead of 10 s",
     "controllers/_motion.py:237:11+1:int-1:1":
         "`k > 2` -> `k > 1` before `k = 2` on integers: k = 2 either way",
     "controllers/_motion.py:175:15+12:cmp:0":
