@@ -65,3 +65,18 @@ def test_a_turn_on_the_spot_sweeps_the_zone_across_a_puck():
               time={"dt": 0.4})
     w.act(velocity(0.0, 2.0))
     assert w.sense()[0, OBS_PUCK_AHEAD] == 1
+
+
+@pytest.mark.parametrize("xr, ahead", [
+    (1 / 32 + 1 / 128, 1), (1 / 32 + 3 / 128, 1),                    # on the near, far edge
+    (1 / 32 + 1 / 128 - 2 ** -20, 0), (1 / 32 + 3 / 128 + 2 ** -20, 0),  # a hair outside
+])
+def test_the_zone_includes_its_near_and_far_edges(xr, ahead):
+    # dyadic sizes (R = 1/32 m, r = 1/128 m, the zone one diameter deep) and heading 0 make
+    # every robot-frame coordinate exact, so a puck lies exactly on an edge
+    import swarm
+    s = swarm.scenario.build_scenario({
+        "robots": {"count": 1, "start_poses": [[0.5, 0.5, 0.0]], "radius": 1 / 32},
+        "pucks": {"layout": "custom", "positions": [[0.5 + xr, 0.5]], "radius": 1 / 128},
+        "gripper": {"ahead_reach": 1.0}})
+    assert swarm.World(s, seed=1).sense()[0, OBS_PUCK_AHEAD] == ahead
