@@ -275,6 +275,9 @@ EQUIVALENT: dict[str, str] = {
     "swarm/kernels/conc.py:101:38+8:cmp:0":
         "`fy > 0` -> `fy >= 0` where fx == 0 only adds the direction (0, 0), which passes "
         "no edge (m = 0) and lookup[0] is -1 for every sector layout",
+    "swarm/kernels/conc.py:97:41+1:int+1:0":
+        "`puck_sector` returns -2 instead of -1 for a direction behind the robot: every "
+        "caller tests `k >= 0`",
     "swarm/kernels/conc.py:317:49+1:int-1:1":
         "an edge span starting left of the arena gets column -1 instead of 0: the gap "
         "before it (`a > pos`) stays empty and its cells are resolved from max(a, pos) = 0, "
@@ -466,14 +469,28 @@ def select(args: argparse.Namespace, root: Path = REPO) -> list[Mutant]:
 
 
 def summarize(rows: list[dict], root: Path = REPO) -> dict:
-    """Score per group (curated, generated) over the latest result of each mutant.
+    """Score per group (curated, generated) over the latest result of each mutant of the
+    current code: rows of a file whose content has changed since they ran are left out
+    (``stale``; their ids may name other code now).
 
     A survivor listed in ``EQUIVALENT`` is counted apart (``equivalent``, with its
     reason); ``score`` is killed / (killed + survived) without them, ``raw_score``
     counts them as survivors."""
+    shas: dict[str, str | None] = {}
+
+    def current_sha(path: str) -> str | None:
+        if path not in shas:
+            p = root / path
+            shas[path] = hashlib.sha256(p.read_bytes()).hexdigest() if p.exists() else None
+        return shas[path]
+
     latest = {}
+    stale = set()
     for r in rows:
-        latest[r["id"]] = r
+        if r.get("file_sha") == current_sha(r["path"]):
+            latest[r["id"]] = r
+        else:
+            stale.add((r["id"], r.get("file_sha")))
     groups: dict[str, dict] = {}
     for r in latest.values():
         g = groups.setdefault("curated" if r["kind"] == "curated" else "generated",
@@ -496,7 +513,7 @@ def summarize(rows: list[dict], root: Path = REPO) -> dict:
         g["score"] = round(g["killed"] / n, 4) if n else None
         n_raw = n + g["equivalent"]
         g["raw_score"] = round(g["killed"] / n_raw, 4) if n_raw else None
-    return {"groups": groups, "mutants": len(latest)}
+    return {"groups": groups, "mutants": len(latest), "stale": len(stale)}
 
 
 def markdown(summary: dict) -> str:

@@ -56,8 +56,12 @@ def test_a_mutant_is_applied_judged_and_reverted(tmp_path):
     # the results file is resumable: both are done for this file's content
     assert mu._done_keys([killed, survived]) == {(killed["id"], killed["file_sha"]),
                                                  (survived["id"], survived["file_sha"])}
-    summary = mu.summarize([killed, survived])
+    summary = mu.summarize([killed, survived], work)   # rows of the current files of work
     assert summary["groups"]["generated"]["score"] == 0.5
+    # once the file is edited its rows are stale (their ids may name other code now)
+    (work / "swarm" / "replicates.py").write_text(MODULE + "\n# edited\n")
+    edited = mu.summarize([killed, survived], work)
+    assert edited["stale"] == 2 and edited["groups"] == {}
 
 
 def test_every_curated_mutant_still_applies_to_the_tree():
