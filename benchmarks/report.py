@@ -91,9 +91,11 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
                        f"{r['large']['ns_per_robot_step_cpu']:,.0f} | {r['ratio_cpu']:.2f}x | "
                        f"{'yes' if r['met'] else 'no'} | {fast[0]:,.0f}, {fast[1]:,.0f}, "
                        f"{fast[1] / fast[0]:.2f}x |")
-        out += ["", "On this loaded machine the repeats of the large point differ by up to 27x "
-                "(the CPU seconds of each repeat are in the JSON): the medians are not a "
-                "measure of the engine alone.", ""]
+        spread = max(max(r["large"]["all_cpu_s"]) / min(r["large"]["all_cpu_s"])
+                     for r in cost["controllers"].values())
+        out += ["", f"The repeats of the large point differ by up to {spread:.1f}x (the CPU "
+                "seconds of each repeat are in the JSON); the fastest repeats show the "
+                "engine with the least interference.", ""]
     for title, name, data in (("the speed work", "bench_ab.json", ab),
                               ("the gripper and steering revision (from commit acac092)",
                                "bench_ab_physics.json", ab_physics)):
