@@ -106,3 +106,18 @@ def test_two_robots_driven_head_on_stop_touching_each_other():
     assert min(p[1, 0] - p[0, 0] for p in path) >= 2 * R - NO_OVERLAP
     assert w.robots.blocked.tolist() == [1, 1]
     assert w.scratch.events[EVENT_CLIPPED] > 0
+
+
+def test_a_corridor_narrower_than_a_grid_cell_is_simulated():
+    # 10 cm wide: narrower than the robot grid's cells (IR reach + R = 14.4 cm), so the
+    # grids have a single column; the robot drives along the corridor and stays inside
+    import swarm
+    s = swarm.scenario.build_scenario({
+        "arena": {"width": 0.1, "height": 1.0},
+        "robots": {"count": 1, "start_poses": [[0.05, 0.5, math.pi / 2]]},
+        "pucks": {"layout": "custom", "positions": [[0.05, 0.15], [0.05, 0.9]]},
+        "time": {"limit_s": 20, "record_every_s": 10}})
+    r = swarm.run(s, "random_walk", seed=1)
+    assert r.n_steps == 200 and r.path_length[0] > 0.1
+    assert r.min_clearance[0] >= -1e-9                 # never into a wall
+    assert np.all(np.abs(r.records.robot_xy[:, 0, 0] - 0.05) <= 0.05 - 0.036 + 1e-9)
