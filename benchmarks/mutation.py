@@ -248,9 +248,7 @@ def core_files(root: Path = REPO, patterns: Sequence[str] = CORE) -> list[str]:
     return sorted(files)
 
 
-# ---- which tests cover which module ----------------------------------------------------
-# glob of source files -> globs of test files (first match wins; tests that do not exist
-# in the tree are dropped, so files added later are picked up by the globs)
+# ---- survivors examined by hand ---------------------------------------------------------
 #: Survivors examined and found equivalent: no test can tell them from the original,
 #: because the behaviour is the same (or differs on a set of inputs of probability zero).
 #: Keyed by mutant id; each entry says why. ``--summary`` counts them apart.
@@ -291,6 +289,9 @@ EQUIVALENT: dict[str, str] = {
 }
 
 
+# ---- which tests cover which module ----------------------------------------------------
+# glob of source files -> globs of test files (first match wins; tests that do not exist
+# in the tree are dropped, so files added later are picked up by the globs)
 TEST_MAP: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("swarm/kernels/clusters.py", ("tests/swarm/test_cluster*.py", "tests/swarm/test_invariants.py",
                                    "tests/swarm/test_results.py")),
@@ -404,6 +405,11 @@ def run_tests(work: Path, tests: Sequence[str], timeout_s: float) -> tuple[str, 
     return outcome, time.perf_counter() - t0, (out or "")[-1500:]
 
 
+def content_sha(data: bytes) -> str:
+    """The sha256 a result row keeps of its file's content (``file_sha``)."""
+    return hashlib.sha256(data).hexdigest()
+
+
 def run_mutant(m: Mutant, work: Path, timeout_s: float) -> dict:
     """Apply ``m`` to the work tree, run its tests, revert; the result record."""
     target = work / m.path
@@ -411,7 +417,7 @@ def run_mutant(m: Mutant, work: Path, timeout_s: float) -> dict:
     mutated = m.apply(original.decode())
     ast.parse(mutated)
     tests = tests_for(m.path, work)
-    record = {**dataclasses.asdict(m), "file_sha": hashlib.sha256(original).hexdigest(),
+    record = {**dataclasses.asdict(m), "file_sha": content_sha(original),
               "tests": tests}
     if not tests:
         return {**record, "status": "no-tests", "seconds": 0.0, "output": ""}
@@ -485,7 +491,7 @@ def summarize(rows: list[dict], root: Path = REPO) -> dict:
     def current_sha(path: str) -> str | None:
         if path not in shas:
             p = root / path
-            shas[path] = hashlib.sha256(p.read_bytes()).hexdigest() if p.exists() else None
+            shas[path] = content_sha(p.read_bytes()) if p.exists() else None
         return shas[path]
 
     latest = {}
@@ -575,8 +581,8 @@ def main(argv: list[str] | None = None) -> int:
     base = Path(tempfile.mkdtemp(prefix="swarm-mutation-", dir=args.workdir))
     try:
         work = make_work_tree(base / "tree")
-        todo = [m for m in mutants if (m.id, hashlib.sha256(
-            (work / m.path).read_bytes()).hexdigest()) not in done]
+        todo = [m for m in mutants
+                if (m.id, content_sha((work / m.path).read_bytes())) not in done]
         print(f"{len(mutants)} mutants, {len(mutants) - len(todo)} already done", flush=True)
         if todo and not args.no_baseline:
             tests = sorted({t for m in todo for t in tests_for(m.path, work)})

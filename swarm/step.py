@@ -432,23 +432,8 @@ def _fingerprint(x: Any) -> Any:
     return type(x)
 
 
-_signatures: dict = {}
-
-
 def _loop_signature(wp: WorldParams, robots: Robots, pucks: Pucks, obst: Obstacles,
                     pgrid: PuckGrid, rgrid: CsrGrid, scratch: Scratch) -> types.Signature:
-    """The loop's signature for these arguments; looked up by their fingerprint (typing
-    the structs with ``numba.typeof`` at every run cost about a millisecond)."""
-    key = _fingerprint((wp, robots, pucks, obst, pgrid, rgrid, scratch))
-    sig = _signatures.get(key)
-    if sig is None:
-        sig = _signatures[key] = _typed_loop_signature(wp, robots, pucks, obst, pgrid, rgrid,
-                                                       scratch)
-    return sig
-
-
-def _typed_loop_signature(wp: WorldParams, robots: Robots, pucks: Pucks, obst: Obstacles,
-                          pgrid: PuckGrid, rgrid: CsrGrid, scratch: Scratch) -> types.Signature:
     ty = numba.typeof
     return types.int64(types.FunctionType(DECIDE_SIG), types.int64, types.int64, types.int64,
                        ty(wp), ty(robots), ty(pucks), ty(obst), ty(pgrid), ty(rgrid),
@@ -539,15 +524,17 @@ def compiled_advance(wp, robots, pucks, obst, pgrid, rgrid, scratch,
     With ``tscratch`` the threaded loop (``_advance_threads_py``), which takes it as
     one more argument after ``mask_ones``.
     """
-    sig = _loop_signature(wp, robots, pucks, obst, pgrid, rgrid, scratch)
-    py = _advance_py
-    if tscratch is not None:
-        sig = types.int64(*sig.args, numba.typeof(tscratch))
-        py = _advance_threads_py
-    fn = _compiled.get(sig)
+    # looked up by the arguments' fingerprint: typing the structs with numba.typeof at
+    # every run cost about a millisecond
+    key = _fingerprint((wp, robots, pucks, obst, pgrid, rgrid, scratch, tscratch))
+    fn = _compiled.get(key)
     if fn is None:
-        fn = CompiledLoop(njit(sig, cache=True, _nrt=False)(py), sig)
-        _compiled[sig] = fn
+        sig = _loop_signature(wp, robots, pucks, obst, pgrid, rgrid, scratch)
+        py = _advance_py
+        if tscratch is not None:
+            sig = types.int64(*sig.args, numba.typeof(tscratch))
+            py = _advance_threads_py
+        fn = _compiled[key] = CompiledLoop(njit(sig, cache=True, _nrt=False)(py), sig)
     return fn
 
 

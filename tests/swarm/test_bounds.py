@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = r"""
 import swarm
 from swarm import registry
+from swarm.controller import Controller
 base = swarm.apply_overrides(swarm.canonical_scenario(), [
     "arena.width=0.8", "arena.height=0.6", "robots.count=5", "pucks.grid_rows=5",
     "pucks.grid_cols=6", "time.limit_s=40", "time.record_every_s=10"])
@@ -32,7 +33,7 @@ worlds = {
     "threads": swarm.apply_overrides(base, ["engine.threads=2"]),
 }
 for name in registry.names():
-    if registry.get(name).__class__.__name__ != "Controller":
+    if not isinstance(registry.get(name), Controller):
         continue   # Python controllers run as Python: nothing compiled to check
     for label, s in worlds.items():
         swarm.run(s, name, seed=3)

@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 
+import swarm
 from swarm.controller import CMD_MODE, CMD_SIZE, CMD_V, MODE_VELOCITY
 from swarm.kernels.grip import EVENT_CLIPPED
 from tests.swarm.worlds import world
@@ -111,7 +112,6 @@ def test_two_robots_driven_head_on_stop_touching_each_other():
 def test_a_corridor_narrower_than_a_grid_cell_is_simulated():
     # 10 cm wide: narrower than the robot grid's cells (IR reach + R = 14.4 cm), so the
     # grids have a single column; the robot drives along the corridor and stays inside
-    import swarm
     s = swarm.scenario.build_scenario({
         "arena": {"width": 0.1, "height": 1.0},
         "robots": {"count": 1, "start_poses": [[0.05, 0.5, math.pi / 2]]},

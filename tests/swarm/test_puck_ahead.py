@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+import swarm
 from swarm.controller import CMD_SIZE, MODE_VELOCITY, OBS_CLUSTER_AHEAD, OBS_PUCK_AHEAD
 from tests.swarm.worlds import world
 
@@ -74,7 +75,6 @@ def test_a_turn_on_the_spot_sweeps_the_zone_across_a_puck():
 def test_the_zone_includes_its_near_and_far_edges(xr, ahead):
     # dyadic sizes (R = 1/32 m, r = 1/128 m, the zone one diameter deep) and heading 0 make
     # every robot-frame coordinate exact, so a puck lies exactly on an edge
-    import swarm
     s = swarm.scenario.build_scenario({
         "robots": {"count": 1, "start_poses": [[0.5, 0.5, 0.0]], "radius": 1 / 32},
         "pucks": {"layout": "custom", "positions": [[0.5 + xr, 0.5]], "radius": 1 / 128},

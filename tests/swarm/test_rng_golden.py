@@ -108,9 +108,8 @@ def test_negative_one_identifiers_are_distinct_from_zero():
 
 
 def test_uniform_range_fills_its_interval_and_stays_inside_it():
-    from swarm.kernels.rng import uniform_range
     for lo, hi in ((2.0, 3.0), (-3.0, -1.0), (-0.5, 0.25)):
-        draws = [uniform_range(7, 3, robot, 0, 0, lo, hi) for robot in range(4000)]
+        draws = [rng.uniform_range(7, 3, robot, 0, 0, lo, hi) for robot in range(4000)]
         assert all(lo <= d < hi for d in draws), (lo, hi)
         # 4,000 draws leave no gap of 1 % of the interval at either end (p < 1e-17)
         assert min(draws) < lo + 0.01 * (hi - lo) and max(draws) > hi - 0.01 * (hi - lo)

@@ -98,10 +98,9 @@ def test_a_circle_is_seen_by_exactly_the_sectors_it_reaches(theta, bearing, beyo
     cx, cy = polar(0.75, 0.75, theta, REACH + beyond, bearing)
     assume(math.hypot(cx - 0.75, cy - 0.75) - radius > R + 1e-3)   # clear of the body
     expected = disc_in_sector_polar(0.75, 0.75, theta, REACH, cx, cy, radius)
-    for k in range(5):   # a hair off the boundary either way must not decide the case
-        near = disc_in_sector_polar(0.75, 0.75, theta, REACH, cx, cy, radius + 1e-7)
-        far = disc_in_sector_polar(0.75, 0.75, theta, REACH, cx, cy, radius - 1e-7)
-        assume(near[k] == far[k])
+    # a hair off the boundary either way must not decide the case
+    assume(disc_in_sector_polar(0.75, 0.75, theta, REACH, cx, cy, radius + 1e-7) ==
+           disc_in_sector_polar(0.75, 0.75, theta, REACH, cx, cy, radius - 1e-7))
     disc = {"kind": "circle", "x": cx, "y": cy, "radius": radius}
     assert ir(world([(0.75, 0.75, theta)], obstacles=[disc])).tolist() == expected
 
