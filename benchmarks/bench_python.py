@@ -15,6 +15,11 @@ random_walk's rules three ways, in one process, on the same worlds and seeds:
   the cost of the batch path around the Python call, for comparison (other
   dynamics than random_walk's, so no state comparison).
 
+Beside them, the RL environments' steps per CPU second on the canonical scenario with a
+fixed action (``ForagingEnv``: one learning robot, random_walk driving the other through
+one compiled call a step; ``ForagingParallelEnv``: every robot an agent), when the ``rl``
+extra is installed.
+
 Worlds: the canonical one for 2 robots, ``swarm.constant_density_scenario`` for 100
 and 1,000 (the robot density of the canonical arena). Each point steps a built world
 a fixed number of steps after ``WARMUP`` untimed ones, without records; its rate is
@@ -177,6 +182,52 @@ def measure(n: int, repeats: int, scale: float) -> dict:
     return out
 
 
+ENV_STEPS = 3000   # environment steps timed per repeat (a tenth with --quick)
+
+
+def measure_envs(repeats: int, scale: float) -> dict:
+    """Environment steps per CPU second on the canonical scenario, a fixed action: the
+    single-agent ``ForagingEnv`` (robot 0 learns, random_walk drives the other) and the
+    ``ForagingParallelEnv`` (every robot an agent, one action dict built once). Skipped
+    without the ``rl`` extra."""
+    try:
+        from swarm.envs import ForagingEnv, ForagingParallelEnv
+    except ImportError as exc:
+        return {"skipped": f"the rl extra is not installed ({exc})"}
+    steps = max(50, int(ENV_STEPS * scale))
+    scenario = swarm.canonical_scenario()
+    n = scenario.robots.count
+    cruise = np.array([0.1, 0.0, float(GRIP_PICK)])   # velocity mode: v, omega, grip
+
+    def single() -> float:
+        env = ForagingEnv(scenario, max_steps=steps + WARMUP + 1)
+        env.reset(seed=SEEDS[0])
+        for _ in range(WARMUP):
+            env.step(cruise)
+        c0 = time.thread_time()
+        for _ in range(steps):
+            env.step(cruise)
+        return steps / (time.thread_time() - c0)
+
+    def parallel() -> float:
+        env = ForagingParallelEnv(scenario, max_steps=steps + WARMUP + 1)
+        env.reset(seed=SEEDS[0])
+        actions = {a: cruise for a in env.agents}
+        for _ in range(WARMUP):
+            env.step(actions)
+        c0 = time.thread_time()
+        for _ in range(steps):
+            env.step(actions)
+        return steps / (time.thread_time() - c0)
+
+    out: dict[str, Any] = {"scenario": "canonical", "robots": n, "steps": steps}
+    for name, fn in (("ForagingEnv", single), ("ForagingParallelEnv", parallel)):
+        rates = [fn() for _ in range(repeats)]
+        out[name] = {"env_steps_per_cpu_s": statistics.median(rates), "rates": rates,
+                     "robot_steps_per_cpu_s": statistics.median(rates) * n}
+    return out
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=3)
@@ -197,6 +248,7 @@ def main(argv: list[str] | None = None) -> dict:
                     "load_average_end": os.getloadavg(), "python": sys.version.split()[0],
                     "numpy": np.__version__, "numba": numba.__version__},
         "points": points,
+        "environments": measure_envs(repeats, scale),
         "targets": TARGETS,
         "met": {"batch_numpy_at_100": b100 >= TARGETS["batch_numpy_at_100"],
                 "batch_numpy_at_1000": b1000 >= TARGETS["batch_numpy_at_1000"],
@@ -210,6 +262,13 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"{p['robots']:>7} " + " ".join(f"{r / 1e6:>12.3f} M" for r in rates)
               + f"  {p['batch_over_per_robot']:>14.1f}x {p['batch_over_compiled']:>14.2f}x  "
               f"{all(p['batch_equals_compiled'])}")
+    envs = report["environments"]
+    if "skipped" in envs:
+        print(f"environments: {envs['skipped']}")
+    else:
+        print("environments (canonical, " + ", ".join(
+            f"{k} {envs[k]['env_steps_per_cpu_s']:,.0f} steps/s" for k in
+            ("ForagingEnv", "ForagingParallelEnv")) + ")")
     print(f"load average {load0[0]:.2f} -> {report['machine']['load_average_end'][0]:.2f}; "
           f"targets met: {report['met']}")
     if args.out:

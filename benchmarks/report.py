@@ -257,6 +257,17 @@ def render_python(bench: dict) -> str:
         f"{step_us(p, 'batch_floor'):,.0f}, NumPy batch {step_us(p, 'batch_numpy'):,.0f}"
         for p in bench["points"])
     yes = {True: "yes", False: "**no**"}
+    envs = bench.get("environments", {"skipped": "not measured in this run"})
+    if "skipped" in envs:
+        env_text = f"RL environments: {envs['skipped']}."
+    else:
+        env_text = (
+            f"RL environments on the canonical scenario ({envs['robots']} robots, a fixed "
+            f"action, median of {bench['repeats']}): `ForagingEnv` (one learning robot, "
+            f"random_walk driving the other in one compiled call a step) "
+            f"{envs['ForagingEnv']['env_steps_per_cpu_s']:,.0f} env steps per CPU second; "
+            f"`ForagingParallelEnv` (every robot an agent) "
+            f"{envs['ForagingParallelEnv']['env_steps_per_cpu_s']:,.0f}.")
     return f"""
 ## Python controllers (`bench_python.json`)
 
@@ -286,6 +297,8 @@ batch's cost is `decide_batch`: several dozen NumPy calls a step for random_walk
 (more in steps where robots put down, turn or wander), each costing about the same whatever
 the number of robots. So the batch path gains on the per-robot one as robots are added, and
 its cost per robot-step falls towards the compiled one's.
+
+{env_text}
 """
 
 

@@ -41,6 +41,7 @@ from swarm.step import (
     FAULT_RAISED,
     STATUS_FAULT,
     STATUS_OK,
+    BoundDecide,
     build_robot_grid,
     check_command,
     move_all,
@@ -193,12 +194,14 @@ def _decide_rows_py(decide, obs, memory, params, seed, step, out, skip):  # noqa
 _rows: list = []
 
 
-def decide_rows(*args: Any) -> None:
+def decide_rows(decide: BoundDecide, *args: Any) -> None:
     """``_decide_rows_py`` compiled for ``ROWS_SIG`` on first use (not at import: loading
-    it from the cache would add to every ``import swarm``)."""
+    it from the cache would add to every ``import swarm``), called through its entry point
+    with ``decide`` bound (``swarm.step.BoundDecide``), so no call looks anything up."""
     if not _rows:
-        _rows.append(njit(ROWS_SIG, cache=True, _nrt=False)(_decide_rows_py))
-    _rows[0](*args)
+        rows = njit(ROWS_SIG, cache=True, _nrt=False)(_decide_rows_py)
+        _rows.append(rows.overloads[ROWS_SIG.args].entry_point)
+    _rows[0](decide, *args)
 
 
 class RowsAsBatch(BatchController):
@@ -213,6 +216,9 @@ class RowsAsBatch(BatchController):
         self.description = ctrl.description
         self.Params = ctrl.Params
         self.senses = getattr(ctrl, "senses", OPTIONAL_SENSES)
+        # a compiled decide passed as its two machine addresses, looked up once: passed
+        # the dispatcher, numba looks them up at every call (~40 us, 2 robots or 100)
+        self._bound = BoundDecide(ctrl.decide) if getattr(ctrl, "compiled", False) else None
 
     def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
         return self.ctrl.init_memory(params, n_robots)
@@ -222,8 +228,8 @@ class RowsAsBatch(BatchController):
 
     def decide_batch(self, obs: np.ndarray, memory: np.ndarray, params: np.ndarray,
                      seed: int, step: int, out: np.ndarray) -> None:
-        if getattr(self.ctrl, "compiled", False):
-            decide_rows(self.ctrl.decide, obs, memory, params, seed, step, out, self.skip)
+        if self._bound is not None:
+            decide_rows(self._bound, obs, memory, params, seed, step, out, self.skip)
             return
         for i in range(obs.shape[0]):
             if i != self.skip:
