@@ -182,7 +182,7 @@ class World:
         """Rebuild the puck grid, doubling its capacity until nothing overflows."""
         while True:
             g = self.pgrid
-            if puck_grid_build(g.counts, g.items, g.slot, g.shape, g.cell, g.row_prefix,
+            if puck_grid_build(g.counts, g.items, g.slot, g.extra, g.shape, g.cell, g.row_prefix,
                                self.pucks.xy, self.pucks.holder):
                 return
             self.capacity *= 2

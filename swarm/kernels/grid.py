@@ -4,9 +4,11 @@ Two kinds, for two access patterns:
 
 - ``PuckGrid``: fixed capacity per cell, updated in place (O(capacity)) when a
   puck is picked up or put down, because pucks move rarely and one scoop must
-  not cost a rebuild. A full cell sets ``overflow``; every query then scans all
-  pucks (exact, slower) until the orchestrator rebuilds the grid with a larger
-  capacity. A grid is derived data, so a rebuild never changes a result.
+  not cost a rebuild. A puck whose cell is full goes to a short list of extra
+  pucks that every query also returns, and sets ``overflow``: queries stay exact
+  and cost O(cells + extras), until the orchestrator rebuilds the grid with a
+  larger capacity between steps. A grid is derived data, so a rebuild never
+  changes a result.
 - ``CsrGrid``: compressed rows built by a counting sort (O(n + cells)), used for
   robots, which all move every step, and for the one-shot cluster labelling. It
   cannot overflow.
@@ -27,8 +29,11 @@ from swarm.scenario import PUCK_GRID_MIN_CELLS
 class PuckGrid(NamedTuple):
     counts: np.ndarray   # (n_cells,) int32, pucks in each cell
     items: np.ndarray    # (n_cells, capacity) int32, puck indices (first counts[c] valid)
-    slot: np.ndarray     # (n_pucks,) int32, cell of each gridded puck, -1 if not gridded
-    shape: np.ndarray    # (4,) int64: nx, ny, overflow flag (0/1), changes made so far
+    slot: np.ndarray     # (n_pucks,) int32, cell of each gridded puck, -2 if an extra,
+    #                      -1 if not gridded (held)
+    extra: np.ndarray    # (n_pucks,) int32, floor pucks whose cell was full (first shape[4])
+    shape: np.ndarray    # (5,) int64: nx, ny, overflow flag (0/1), changes made so far,
+    #                      extra pucks
     cell: np.ndarray     # (1,) float64, cell side (m)
     row_prefix: np.ndarray  # (ny, nx + 1) int32, pucks in cells 0..j-1 of each row
     # the gridded pucks' positions in cell order (row by row), for scans of whole runs of
@@ -73,7 +78,8 @@ def make_puck_grid(width: float, height: float, min_cell: float, n_pucks: int,
     cell = max(width / nx, height / ny)
     # int32 indices and counts: half the memory of int64, ample for 2**31 pucks
     return PuckGrid(np.zeros(nx * ny, np.int32), np.full((nx * ny, capacity), -1, np.int32),
-                    np.full(n_pucks, -1, np.int32), np.array([nx, ny, 0, 0], np.int64),
+                    np.full(n_pucks, -1, np.int32), np.full(n_pucks, -1, np.int32),
+                    np.array([nx, ny, 0, 0, 0], np.int64),
                     np.array([cell]), np.zeros((ny, nx + 1), np.int32),
                     np.zeros((n_pucks if keep_sorted else 0, 2)), np.zeros(ny + 1, np.int64),
                     np.array([-1], np.int64),
@@ -115,29 +121,51 @@ def cell_range(x, y, reach, cell, nx, ny):
 # ---- fixed-capacity puck grid ------------------------------------------------
 
 @njit(cache=True, _nrt=False)
-def puck_grid_insert(counts, items, slot, shape, cell, row_prefix, k, x, y):
-    """Put puck k at (x, y) into its cell; on a full cell set the overflow flag."""
+def _add_extra(slot, extra, shape, k):
+    """Puck k into the extra list (its cell is full); the grid is marked overflowed."""
+    extra[shape[4]] = k
+    shape[4] += 1
+    slot[k] = -2
+    shape[2] = 1
+
+
+@njit(cache=True, _nrt=False)
+def puck_grid_insert(counts, items, slot, extra, shape, cell, row_prefix, k, x, y):
+    """Put puck k at (x, y) into its cell; a full cell puts it among the extra pucks (and
+    sets the overflow flag). Returns whether it went into its cell."""
     nx = shape[0]
     cx, cy = cell_coords(x, y, cell[0], nx, shape[1])
     c = cy * nx + cx
     n = counts[c]
+    shape[3] += 1
     if n >= items.shape[1]:
-        shape[2] = 1
-        slot[k] = -1
+        _add_extra(slot, extra, shape, k)
         return False
     items[c, n] = k
     counts[c] = n + 1
     slot[k] = c
-    shape[3] += 1
     for j in range(cx + 1, nx + 1):  # O(nx) per event: events are rare, queries are not
         row_prefix[cy, j] += 1
     return True
 
 
 @njit(cache=True, _nrt=False)
-def puck_grid_remove(counts, items, slot, shape, row_prefix, k):
-    """Take puck k out of its cell (order of the rest kept: results stay index-ordered)."""
+def puck_grid_remove(counts, items, slot, extra, shape, row_prefix, k):
+    """Take puck k out of its cell or the extra list (order of the rest kept)."""
     c = slot[k]
+    if c == -2:
+        n = shape[4]
+        j = 0
+        while j < n and extra[j] != k:
+            j += 1
+        while j < n - 1:
+            extra[j] = extra[j + 1]
+            j += 1
+        extra[n - 1] = -1
+        shape[4] = n - 1
+        slot[k] = -1
+        shape[3] += 1
+        return
     if c < 0:
         return
     nx = shape[0]
@@ -158,12 +186,15 @@ def puck_grid_remove(counts, items, slot, shape, row_prefix, k):
 
 
 @njit(cache=True, _nrt=False)
-def puck_grid_build(counts, items, slot, shape, cell, row_prefix, puck_xy, puck_holder):
-    """Fill the grid with every floor puck, in index order; returns False on overflow."""
+def puck_grid_build(counts, items, slot, extra, shape, cell, row_prefix, puck_xy, puck_holder):
+    """Fill the grid with every floor puck, in index order; returns False on overflow
+    (the pucks of full cells are then the extra pucks: the grid stays exact)."""
     counts[:] = 0
     items[:, :] = -1
     slot[:] = -1
+    extra[:] = -1
     shape[2] = 0
+    shape[4] = 0
     shape[3] += 1
     nx = shape[0]
     ny = shape[1]
@@ -173,7 +204,7 @@ def puck_grid_build(counts, items, slot, shape, cell, row_prefix, puck_xy, puck_
             c = cy * nx + cx
             n = counts[c]
             if n >= items.shape[1]:
-                shape[2] = 1
+                _add_extra(slot, extra, shape, k)
                 continue
             items[c, n] = k
             counts[c] = n + 1
@@ -186,21 +217,15 @@ def puck_grid_build(counts, items, slot, shape, cell, row_prefix, puck_xy, puck_
 
 
 @njit(cache=True, _nrt=False, inline='always')
-def pucks_around(x, y, reach, puck_holder, g_counts, g_items, g_shape, g_cell, out):
+def pucks_around(x, y, reach, g_extra, g_counts, g_items, g_shape, g_cell, out):
     """Candidate floor pucks for a query of radius ``reach`` around (x, y).
 
     Writes puck indices into ``out`` and returns how many: the pucks of the cells
-    the disc touches, or every floor puck when the grid has overflowed (exact,
-    slower, until the grid is rebuilt). Callers filter by exact distance; the
-    order of candidates is not defined, so callers break ties by puck index.
+    the disc touches, then the extra pucks of full cells (none unless the grid has
+    overflowed since it was built). Callers filter by exact distance; the order of
+    candidates is not defined, so callers break ties by puck index.
     """
     n = 0
-    if g_shape[2] != 0:
-        for q in range(puck_holder.shape[0]):
-            if puck_holder[q] < 0:
-                out[n] = q
-                n += 1
-        return n
     nx = g_shape[0]
     cx0, cx1, cy0, cy1 = cell_range(x, y, reach, g_cell[0], nx, g_shape[1])
     for cy in range(cy0, cy1 + 1):
@@ -209,6 +234,9 @@ def pucks_around(x, y, reach, puck_holder, g_counts, g_items, g_shape, g_cell, o
             for a in range(g_counts[cc]):
                 out[n] = g_items[cc, a]
                 n += 1
+    for a in range(g_shape[4]):
+        out[n] = g_extra[a]
+        n += 1
     return n
 
 

@@ -83,7 +83,7 @@ def is_covered(q, wp, pucks, pgrid, buf):
     puck_xy = pucks.xy
     puck_level = pucks.level
     stack_dist = wp.stack_dist
-    n_near = pucks_around(puck_xy[q, 0], puck_xy[q, 1], stack_dist, pucks.holder,
+    n_near = pucks_around(puck_xy[q, 0], puck_xy[q, 1], stack_dist, pgrid.extra,
                           pgrid.counts, pgrid.items, pgrid.shape, pgrid.cell, buf)
     lim2 = stack_dist * stack_dist
     for a in range(n_near):
@@ -153,7 +153,7 @@ def stack_level(gx, gy, stack_dist, puck_xy, puck_level, near, n_near):
 @njit(cache=True, _nrt=False)
 def _queue_above(x, y, level, wp, pucks, pgrid, near, queue, n_queue):
     """Add to the queue the floor pucks overlapping (x, y) that lie above ``level``."""
-    n_near = pucks_around(x, y, wp.stack_dist, pucks.holder, pgrid.counts, pgrid.items,
+    n_near = pucks_around(x, y, wp.stack_dist, pgrid.extra, pgrid.counts, pgrid.items,
                           pgrid.shape, pgrid.cell, near)
     lim2 = wp.stack_dist * wp.stack_dist
     for a in range(n_near):
@@ -197,7 +197,7 @@ def settle(x, y, level, wp, pucks, pgrid, near, queue):
         p = queue[k]
         n_queue -= 1
         queue[k] = queue[n_queue]
-        n_near = pucks_around(pxy[p, 0], pxy[p, 1], wp.stack_dist, pucks.holder, pgrid.counts,
+        n_near = pucks_around(pxy[p, 0], pxy[p, 1], wp.stack_dist, pgrid.extra, pgrid.counts,
                               pgrid.items, pgrid.shape, pgrid.cell, near)
         top = -1
         for a in range(n_near):
@@ -220,7 +220,8 @@ def _pick(i, q, wp, robots, pucks, pgrid, near, queue):
     x = pucks.xy[q, 0]
     y = pucks.xy[q, 1]
     level = pucks.level[q]
-    puck_grid_remove(pgrid.counts, pgrid.items, pgrid.slot, pgrid.shape, pgrid.row_prefix, q)
+    puck_grid_remove(pgrid.counts, pgrid.items, pgrid.slot, pgrid.extra, pgrid.shape,
+                     pgrid.row_prefix, q)
     pucks.holder[q] = i
     pucks.level[q] = 0
     robots.held[i, robots.holding[i]] = q
@@ -233,15 +234,15 @@ def _put_down_all(i, gx, gy, wp, robots, pucks, pgrid, near):
     """Every held puck down at (gx, gy), each on top of what it overlaps."""
     for a in range(robots.holding[i]):
         q = robots.held[i, a]
-        n_near = pucks_around(gx, gy, wp.stack_dist, pucks.holder, pgrid.counts, pgrid.items,
+        n_near = pucks_around(gx, gy, wp.stack_dist, pgrid.extra, pgrid.counts, pgrid.items,
                               pgrid.shape, pgrid.cell, near)
         lvl = stack_level(gx, gy, wp.stack_dist, pucks.xy, pucks.level, near, n_near)
         pucks.holder[q] = -1
         pucks.level[q] = lvl
         pucks.xy[q, 0] = gx
         pucks.xy[q, 1] = gy
-        puck_grid_insert(pgrid.counts, pgrid.items, pgrid.slot, pgrid.shape, pgrid.cell,
-                         pgrid.row_prefix, q, gx, gy)
+        puck_grid_insert(pgrid.counts, pgrid.items, pgrid.slot, pgrid.extra, pgrid.shape,
+                         pgrid.cell, pgrid.row_prefix, q, gx, gy)
         robots.held[i, a] = -1
     robots.holding[i] = 0
 
@@ -264,7 +265,7 @@ def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
     gy0 = y + m * s
     sigma_min = 0.0
     while True:
-        n_near = pucks_around(gx0, gy0, reach, pucks.holder, pgrid.counts, pgrid.items,
+        n_near = pucks_around(gx0, gy0, reach, pgrid.extra, pgrid.counts, pgrid.items,
                               pgrid.shape, pgrid.cell, near)
         q, sq = first_entry(x, y, c, s, v, w, T, sigma_min, wp, pucks, pgrid, near, n_near,
                             queue)

@@ -304,7 +304,7 @@ def _remove_and_settle(w, q):
 
     g = w.pgrid
     x, y, level = w.pucks.xy[q, 0], w.pucks.xy[q, 1], w.pucks.level[q]
-    puck_grid_remove(g.counts, g.items, g.slot, g.shape, g.row_prefix, q)
+    puck_grid_remove(g.counts, g.items, g.slot, g.extra, g.shape, g.row_prefix, q)
     w.pucks.holder[q] = 0
     settle(x, y, level, w.wp, w.pucks, g, w.scratch.near, w.scratch.settle)
 
@@ -331,7 +331,8 @@ def test_a_puck_still_resting_on_another_does_not_fall():
 def test_settling_does_not_depend_on_grid_order():
     # P3 rests on P0 and P1, which also carries P2; P4 rests on P3. Taking P0: P1 falls
     # to 0, P2 onto P1 (1), and P3 now rests on P2 (1 + 1 = 2): it and P4 stay. A grid
-    # whose cells overflow (capacity 1: every query scans all pucks) gives the same
+    # whose cells overflow (capacity 1: queries also return the full cells' extra pucks,
+    # in another order) gives the same
     pts = [(0.5, 0.5), (0.52, 0.5), (0.54, 0.5), (0.52, 0.52), (0.53, 0.535)]
     levels = [0, 1, 2, 2, 3]
     out = []
