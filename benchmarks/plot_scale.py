@@ -4,7 +4,9 @@
 
 One line per controller (CPU ns per robot-step at the constant-density
 points), the named reference points marked, the NumPy baseline where it was
-measured, and the issue's 3x band above the (10 robots, 490 pucks) cost.
+measured, and the target (``bench_scale.TARGET_COST_RATIO`` times random_walk's cost at
+10 robots and 490 pucks). The puck counts of the points, the same for every controller,
+are written once, under the lowest line.
 """
 
 from __future__ import annotations
@@ -18,26 +20,33 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+TARGET_COST_RATIO = 2.0   # as benchmarks/bench_scale.py (importing it would load the engine)
+
 
 def plot(report: dict, out: Path) -> Path:
     """Write the PNG and return its path."""
     fig, ax = plt.subplots(figsize=(7.0, 4.5), dpi=120)
+    lowest: dict[int, tuple[float, int]] = {}
     for name, rows in report["scale"].items():
         series = sorted((r for r in rows if r["label"].startswith("n=")), key=lambda r: r["robots"])
         line, = ax.plot([r["robots"] for r in series], [r["ns_per_robot_step_cpu"] for r in series],
                         "o-", label=f"{name} (constant density)")
         for r in series:
-            ax.annotate(f"{r['pucks']:,} pucks", (r["robots"], r["ns_per_robot_step_cpu"]),
-                        textcoords="offset points", xytext=(4, 4), fontsize=7,
-                        color=line.get_color())
+            y = r["ns_per_robot_step_cpu"]
+            if r["robots"] not in lowest or y < lowest[r["robots"]][0]:
+                lowest[r["robots"]] = (y, r["pucks"])
         small = [r for r in rows if r["label"] == "named_small"]
         if small:
             ax.plot([small[0]["robots"]], [small[0]["ns_per_robot_step_cpu"]], "s",
                     color=line.get_color(), mfc="none", ms=9,
                     label=f"{name}: 10 robots, {small[0]['pucks']} pucks")
             if name == "random_walk":
-                ax.axhline(3.0 * small[0]["ns_per_robot_step_cpu"], color="grey", ls=":",
-                           lw=1, label="3x the (10, 490) cost (target)")
+                ax.axhline(TARGET_COST_RATIO * small[0]["ns_per_robot_step_cpu"], color="grey",
+                           ls=":", lw=1, label=f"{TARGET_COST_RATIO:g}x random_walk's (10, 490) "
+                           "cost (target)")
+    for n, (y, pucks) in lowest.items():
+        ax.annotate(f"{pucks:,} pucks", (n, y), textcoords="offset points", xytext=(0, -12),
+                    ha="center", fontsize=7, color="dimgrey")
     base = report.get("numpy_baseline_scale") or []
     base = sorted((r for r in base if r["label"].startswith("n=")), key=lambda r: r["robots"])
     if base:

@@ -194,9 +194,11 @@ Where the cost goes at scale: every neighbour query (robot contacts, IR, scoop, 
 cluster ahead, cluster labelling) goes through cell lists and costs O(1) work per robot, so the
 step of a controller that reads only local senses (random_walk, which declares no concentration
 sensing: `Controller.senses`, docs/engine.md) does the same work per robot from 10 to 10,000
-robots; its time per robot-step still grows at the largest sizes by memory traffic (each
+robots; its time per robot-step grows somewhat at the largest sizes by memory traffic (each
 robot's cells and pucks come from memory rather than cache: the stage table above, grip and
-sense at 10,000 robots). Each scale point is timed after {scale['config'].get('warmup_steps', 0)} untimed steps
+sense at 10,000 robots). A put-down into a full puck-grid cell no longer makes the rest of
+its step scan every puck (the cell's extra pucks are listed instead; docs/engine.md): at
+10,000 robots that one step had been most of random_walk's cost. Each scale point is timed after {scale['config'].get('warmup_steps', 0)} untimed steps
 (the first touches of a freshly built world are a construction cost).
 
 The whole-arena concentration detectors cannot be O(1): each robot needs exact counts of all
