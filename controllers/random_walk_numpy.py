@@ -54,8 +54,14 @@ _MEM_NEXT = rw.MEM_NEXT_WANDER
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
     """``swarm.kernels.kinematics.wrap_angle`` element-wise: angles to (-pi, pi]."""
-    if np.count_nonzero(np.abs(a) < _PI) == a.size:   # the common case, two calls
+    m = np.maximum.reduce(np.abs(a), initial=0.0)   # NaN if any is NaN: the general case
+    if m < _PI:   # the common case
         return a
+    if m < _TWO_PI:
+        # at most a turn off (sums and differences of two wrapped angles): there the
+        # compiled a - 2 pi floor((a + pi) / 2 pi) subtracts 2 pi above pi and adds it
+        # at or below -pi (-pi itself to pi), the same single rounding (tested)
+        return np.where(a > _PI, a - _TWO_PI, np.where(a <= -_PI, a + _TWO_PI, a))
     inside = (a > -_PI) & (a <= _PI)
     b = a - _TWO_PI * np.floor((a + _PI) / _TWO_PI)
     b = np.where(b <= -_PI, _PI, b)
@@ -174,18 +180,17 @@ class RandomWalkNumpy(BatchController):
         out[:, CMD_MODE] = MODE_HEADING
         out[:, CMD_HEADING] = target
         out[:, CMD_SPEED] = c.cruise_speed
-        if rev is not None and rev.size:
-            out[rev, CMD_MODE] = MODE_VELOCITY
-            out[rev, CMD_V] = -c.backoff_speed      # CMD_V, CMD_OMEGA share the heading
-            out[rev, CMD_OMEGA] = 0.0                # mode's slots
+        if rev is not None and rev.size:   # mode, v, omega in one write (CMD_V, CMD_OMEGA
+            out[rev[:, None], _VELOCITY_SLOTS] = c.reverse_row   # share the heading's slots)
         if spin is not None and spin.size:
-            out[spin, CMD_MODE] = MODE_VELOCITY
-            out[spin, CMD_V] = 0.0
+            out[spin[:, None], _VELOCITY_SLOTS[:2]] = _SPIN_MODE_V
             out[spin, CMD_OMEGA] = np.minimum(np.maximum(err[turning] / c.dt, -c.omega_max),
                                               c.omega_max)
 
 
 _DRAWS = np.arange(5)[None, :]   # random_walk's draws 0-4 at one step
+_VELOCITY_SLOTS = np.array([CMD_MODE, CMD_V, CMD_OMEGA])
+_SPIN_MODE_V = np.array([MODE_VELOCITY, 0.0])   # turning on the spot: mode, v
 
 
 class _Constants(NamedTuple):
@@ -201,6 +206,7 @@ class _Constants(NamedTuple):
     backoff_speed: float
     turn_tol: float
     omega_max: float
+    reverse_row: np.ndarray   # a backing-off robot's mode, v, omega
 
 
 _CACHE: dict = {}
@@ -220,7 +226,8 @@ def _constants(params: np.ndarray, dt: float, omega_max: float) -> _Constants:
             drop_lo=p["drop_turn_min_deg"] * _D2R, drop_hi=p["drop_turn_max_deg"] * _D2R,
             avoid_lo=p["avoid_min_deg"] * _D2R, avoid_hi=p["avoid_max_deg"] * _D2R,
             cruise_speed=p["cruise_speed"], backoff_speed=p["backoff_speed"],
-            turn_tol=p["turn_tol_deg"] * _D2R, omega_max=omega_max)
+            turn_tol=p["turn_tol_deg"] * _D2R, omega_max=omega_max,
+            reverse_row=np.array([MODE_VELOCITY, -p["backoff_speed"], 0.0]))
         if len(_CACHE) > 32:
             _CACHE.clear()
         _CACHE[key] = c

@@ -146,10 +146,11 @@ class World:
             status=np.zeros(STATUS_SIZE, np.int64))
         self.scratch.cmd[:, CMD_SENSE] = wp.sense_mask   # step 0: every declared sense
         self.mask_ones = np.ones(n, np.int64)
-        self.parent = np.zeros(p, np.int64)
-        self.labels = np.full(p, -1, np.int64)
+        # cluster labelling's buffers: int32 (a puck index or count), half of int64
+        self.parent = np.zeros(p, np.int32)
+        self.labels = np.full(p, -1, np.int32)
         self.floor_all = np.full(p if self.wp.gripper_mode == MODE_BECKERS else 0, -1, np.int64)
-        self.sizes = np.zeros(p, np.int64)
+        self.sizes = np.zeros(p, np.int32)
         self.centroids = np.zeros((p, 2))
 
     def sense(self, step: int = 0) -> np.ndarray:

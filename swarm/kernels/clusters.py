@@ -51,7 +51,7 @@ def label_clusters(puck_xy, puck_holder, cluster_dist, start, items, cell_of, fi
     side is >= cluster_dist.
     """
     p = puck_xy.shape[0]
-    floor = np.empty(p, np.int64)
+    floor = np.empty(p, np.int8)   # 1 for a floor puck (the labelling's only allocation)
     for k in range(p):
         floor[k] = 1 if puck_holder[k] < 0 else 0
         parent[k] = k

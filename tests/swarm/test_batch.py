@@ -48,6 +48,20 @@ def test_wrap_angle_over_arrays_equals_the_compiled_one():
     assert np.array_equal(wrap_angle(a), [wrap_angle_compiled(float(x)) for x in a])
 
 
+def test_wrap_angle_within_a_turn_equals_the_compiled_one_bit_for_bit():
+    # every value below 2 pi in size takes the short path: a dense sweep, and the values
+    # next to its edges (+-pi, +-2 pi) one ulp either side
+    two_pi = 2 * np.pi
+    edges = [np.pi, -np.pi, two_pi, -two_pi]
+    near = [np.nextafter(e, t) for e in edges for t in (-np.inf, np.inf)] + [np.pi, -np.pi]
+    sweep = np.linspace(-two_pi, two_pi, 200_001)[1:-1]
+    a = np.concatenate([sweep, [x for x in near if abs(x) < two_pi]])
+    got = wrap_angle(a)
+    want = np.array([wrap_angle_compiled(float(x)) for x in a])
+    assert np.array_equal(got, want)
+    assert got.max() <= np.pi and got.min() > -np.pi
+
+
 def test_check_all_returns_the_first_faulting_robot_and_its_code():
     cmd = np.zeros((4, 5))
     assert tuple(check_all(cmd, 0.1, 2.0)) == (-1, 0)
