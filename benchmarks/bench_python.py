@@ -199,26 +199,21 @@ def measure_envs(repeats: int, scale: float) -> dict:
     n = scenario.robots.count
     cruise = np.array([0.1, 0.0, float(GRIP_PICK)])   # velocity mode: v, omega, grip
 
-    def single() -> float:
-        env = ForagingEnv(scenario, max_steps=steps + WARMUP + 1)
+    def rate(env: Any, action: Any) -> float:   # env steps per CPU second
         env.reset(seed=SEEDS[0])
         for _ in range(WARMUP):
-            env.step(cruise)
+            env.step(action)
         c0 = time.thread_time()
         for _ in range(steps):
-            env.step(cruise)
+            env.step(action)
         return steps / (time.thread_time() - c0)
+
+    def single() -> float:
+        return rate(ForagingEnv(scenario, max_steps=steps + WARMUP + 1), cruise)
 
     def parallel() -> float:
         env = ForagingParallelEnv(scenario, max_steps=steps + WARMUP + 1)
-        env.reset(seed=SEEDS[0])
-        actions = {a: cruise for a in env.agents}
-        for _ in range(WARMUP):
-            env.step(actions)
-        c0 = time.thread_time()
-        for _ in range(steps):
-            env.step(actions)
-        return steps / (time.thread_time() - c0)
+        return rate(env, {a: cruise for a in env.possible_agents})
 
     out: dict[str, Any] = {"scenario": "canonical", "robots": n, "steps": steps}
     for name, fn in (("ForagingEnv", single), ("ForagingParallelEnv", parallel)):
