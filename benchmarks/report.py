@@ -254,9 +254,13 @@ def render_python(bench: dict) -> str:
     def step_us(p: dict, k: str) -> float:   # CPU microseconds per step of the world
         return p["robots"] / p[k]["median_robot_steps_per_cpu_s"] * 1e6
 
+    def us(p: dict, k: str) -> str:   # one decimal below 10 us
+        v = step_us(p, k)
+        return f"{v:.1f}" if v < 10 else f"{v:,.0f}"
+
     costs = "; ".join(
-        f"{p['robots']:,} robots: compiled {step_us(p, 'compiled'):,.0f}, batch floor "
-        f"{step_us(p, 'batch_floor'):,.0f}, NumPy batch {step_us(p, 'batch_numpy'):,.0f}"
+        f"{p['robots']:,} robots: compiled {us(p, 'compiled')}, batch floor "
+        f"{us(p, 'batch_floor')}, NumPy batch {us(p, 'batch_numpy')}"
         for p in bench["points"])
     yes = {True: "yes", False: "**no**"}
     envs = bench.get("environments", {"skipped": "not measured in this run"})
