@@ -94,7 +94,9 @@ class RandomWalkNumpy(BatchController):
             target[first] = wrap_angle(theta[first])
             memory[first, _MEM_NEXT] = step + c.wander_steps
         cruising = phase == mo.PHASE_CRUISE
-        obstacle = np.add.reduce(obs[:, OBS_IR:OBS_IR + 5], axis=1) > 0.0   # bits: exact
+        # any IR bit set; one matrix-vector product (a reduction along the short, strided
+        # axis costs five times as much at 1,000 robots): sums of 0/1 bits are exact
+        obstacle = obs[:, OBS_IR:OBS_IR + 5] @ _ONES5 > 0.0
         holding = obs[:, OBS_HOLDING] > 0.0
         put_down = obs[:, OBS_GRIP_EVENT] > 0.0                     # mo.should_put_down
         if obs[0, OBS_GRIP_MODE] == 0.0:   # the gripper mode is the world's, one for all
@@ -189,6 +191,7 @@ class RandomWalkNumpy(BatchController):
 
 
 _DRAWS = np.arange(5)[None, :]   # random_walk's draws 0-4 at one step
+_ONES5 = np.ones(5)
 _VELOCITY_SLOTS = np.array([CMD_MODE, CMD_V, CMD_OMEGA])
 _SPIN_MODE_V = np.array([MODE_VELOCITY, 0.0])   # turning on the spot: mode, v
 
