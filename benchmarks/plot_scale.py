@@ -4,7 +4,7 @@
 
 One line per controller (CPU ns per robot-step at the constant-density
 points), the named reference points marked, the NumPy baseline where it was
-measured, and the target (``bench_scale.TARGET_COST_RATIO`` times random_walk's cost at
+measured, and the target (the report's cost-ratio target times random_walk's cost at
 10 robots and 490 pucks). The puck counts of the points, the same for every controller,
 are written once, under the lowest line.
 """
@@ -20,11 +20,15 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-TARGET_COST_RATIO = 2.0   # as benchmarks/bench_scale.py (importing it would load the engine)
+
+def cost_ratio_target(report: dict) -> float:
+    """The cost-ratio target the report was measured against (its ``targets`` rows)."""
+    return next(t["target"] for t in report["targets"] if t["name"].startswith("cost per"))
 
 
 def plot(report: dict, out: Path) -> Path:
     """Write the PNG and return its path."""
+    target = cost_ratio_target(report)
     fig, ax = plt.subplots(figsize=(7.0, 4.5), dpi=120)
     lowest: dict[int, tuple[float, int]] = {}
     for name, rows in report["scale"].items():
@@ -41,9 +45,8 @@ def plot(report: dict, out: Path) -> Path:
                     color=line.get_color(), mfc="none", ms=9,
                     label=f"{name}: 10 robots, {small[0]['pucks']} pucks")
             if name == "random_walk":
-                ax.axhline(TARGET_COST_RATIO * small[0]["ns_per_robot_step_cpu"], color="grey",
-                           ls=":", lw=1, label=f"{TARGET_COST_RATIO:g}x random_walk's (10, 490) "
-                           "cost (target)")
+                ax.axhline(target * small[0]["ns_per_robot_step_cpu"], color="grey", ls=":",
+                           lw=1, label=f"{target:g}x random_walk's (10, 490) cost (target)")
     for n, (y, pucks) in lowest.items():
         ax.annotate(f"{pucks:,} pucks", (n, y), textcoords="offset points", xytext=(0, -12),
                     ha="center", fontsize=7, color="dimgrey")

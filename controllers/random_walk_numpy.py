@@ -185,7 +185,7 @@ class RandomWalkNumpy(BatchController):
         if rev is not None and rev.size:   # mode, v, omega in one write (CMD_V, CMD_OMEGA
             out[rev[:, None], _VELOCITY_SLOTS] = c.reverse_row   # share the heading's slots)
         if spin is not None and spin.size:
-            out[spin[:, None], _VELOCITY_SLOTS[:2]] = _SPIN_MODE_V
+            out[spin[:, None], _MODE_V_SLOTS] = _SPIN_MODE_V
             out[spin, CMD_OMEGA] = np.minimum(np.maximum(err[turning] / c.dt, -c.omega_max),
                                               c.omega_max)
 
@@ -193,6 +193,7 @@ class RandomWalkNumpy(BatchController):
 _DRAWS = np.arange(5)[None, :]   # random_walk's draws 0-4 at one step
 _ONES5 = np.ones(5)
 _VELOCITY_SLOTS = np.array([CMD_MODE, CMD_V, CMD_OMEGA])
+_MODE_V_SLOTS = _VELOCITY_SLOTS[:2]
 _SPIN_MODE_V = np.array([MODE_VELOCITY, 0.0])   # turning on the spot: mode, v
 
 

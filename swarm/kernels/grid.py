@@ -150,37 +150,33 @@ def puck_grid_insert(counts, items, slot, extra, shape, cell, row_prefix, k, x, 
 
 
 @njit(cache=True, _nrt=False)
+def _drop(row, n, k):
+    """Take k out of row[:n], the others kept in order; row[n - 1] becomes -1."""
+    j = 0
+    while j < n and row[j] != k:
+        j += 1
+    while j < n - 1:
+        row[j] = row[j + 1]
+        j += 1
+    row[n - 1] = -1
+
+
+@njit(cache=True, _nrt=False)
 def puck_grid_remove(counts, items, slot, extra, shape, row_prefix, k):
     """Take puck k out of its cell or the extra list (order of the rest kept)."""
     c = slot[k]
+    if c == -1:
+        return
     if c == -2:
-        n = shape[4]
-        j = 0
-        while j < n and extra[j] != k:
-            j += 1
-        while j < n - 1:
-            extra[j] = extra[j + 1]
-            j += 1
-        extra[n - 1] = -1
-        shape[4] = n - 1
-        slot[k] = -1
-        shape[3] += 1
-        return
-    if c < 0:
-        return
-    nx = shape[0]
-    cy = c // nx
-    for j in range(c - cy * nx + 1, nx + 1):
-        row_prefix[cy, j] -= 1
-    n = counts[c]
-    j = 0
-    while j < n and items[c, j] != k:
-        j += 1
-    while j < n - 1:
-        items[c, j] = items[c, j + 1]
-        j += 1
-    items[c, n - 1] = -1
-    counts[c] = n - 1
+        _drop(extra, shape[4], k)
+        shape[4] -= 1
+    else:
+        nx = shape[0]
+        cy = c // nx
+        for j in range(c - cy * nx + 1, nx + 1):
+            row_prefix[cy, j] -= 1
+        _drop(items[c], counts[c], k)
+        counts[c] -= 1
     slot[k] = -1
     shape[3] += 1
 
