@@ -62,27 +62,66 @@ class Records:
         return [cl for _, cl in out]
 
 
-class RecordBuffer:
-    """Appends records during a run; ``freeze`` stacks them into ``Records``."""
+#: address space reserved at once for records (bytes): a run's records up to this size
+#: are one block, handed out without a copy
+RESERVE_BYTES = 1 << 30
 
-    def __init__(self) -> None:
-        self._rows: dict[str, list] = {f: [] for f in ARRAY_FIELDS}
+
+class RecordBuffer:
+    """Writes records in place into preallocated blocks.
+
+    At the first record, each field gets a block with room for every record the run
+    can make (``capacity``), or for as many as ``RESERVE_BYTES`` holds; only the pages
+    of records written are touched, so the room left over costs address space, not
+    memory. ``freeze`` hands out views of a single block (no copy: a run's peak memory
+    is its records, not its records plus a stacked copy of its largest field) and
+    joins the blocks of the rare run that needed more.
+    """
+
+    def __init__(self, capacity: int) -> None:
+        if capacity < 1:
+            raise ValueError(f"RecordBuffer capacity must be >= 1, got {capacity}")
+        self.capacity = int(capacity)
+        self._blocks: list[dict[str, np.ndarray]] = []
+        self._block_len = 0
+        self._count = 0
+
+    def __len__(self) -> int:
+        return self._count
 
     def append(self, **row: Any) -> None:
+        k = self._count
+        if k == self.capacity:
+            raise IndexError(f"RecordBuffer is full ({self.capacity} records)")
+        if k == self._block_len * len(self._blocks):
+            self._blocks.append(self._new_block(row))
+        block, i = self._blocks[-1], k - self._block_len * (len(self._blocks) - 1)
+        for f in ARRAY_FIELDS:
+            block[f][i] = row[f]
+        self._count = k + 1
+
+    def _new_block(self, row: dict[str, Any]) -> dict[str, np.ndarray]:
+        shapes = {}
         for f in ARRAY_FIELDS:
             a = np.asarray(row[f])
             # per-puck integers (levels, holders, labels) fit int32: half the memory
-            dtype = np.int32 if f in _PUCK_INT_FIELDS else None
-            self._rows[f].append(np.array(a, dtype=dtype, copy=True))
+            shapes[f] = (a.shape, np.dtype(np.int32) if f in _PUCK_INT_FIELDS else a.dtype)
+        if not self._blocks:
+            row_bytes = sum(math.prod(sh) * dt.itemsize for sh, dt in shapes.values())
+            self._block_len = max(1, min(self.capacity, RESERVE_BYTES // max(row_bytes, 1)))
+        return {f: np.empty((self._block_len,) + sh, dt) for f, (sh, dt) in shapes.items()}
 
     def freeze(self) -> Records:
-        """Stack field by field, releasing each list as it goes (peak: one extra field)."""
-        out = {}
-        for f in ARRAY_FIELDS:
-            rows = self._rows[f]
-            out[f] = np.stack(rows) if rows else np.zeros(0)
-            self._rows[f] = []
-        return Records(**out)
+        """The records written so far (views of the buffer: do not append after this)."""
+        k = self._count
+        if k == 0:
+            return Records(**{f: np.zeros(0) for f in ARRAY_FIELDS})
+        if len(self._blocks) == 1:
+            return Records(**{f: self._blocks[0][f][:k] for f in ARRAY_FIELDS})
+        last = k - self._block_len * (len(self._blocks) - 1)
+        return Records(**{f: np.concatenate([b[f] for b in self._blocks[:-1]]
+                                            + [self._blocks[-1][f][:last]])
+                          for f in ARRAY_FIELDS})
 
 
 @dataclass(frozen=True)

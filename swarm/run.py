@@ -272,7 +272,8 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     if threads > 1:
         numba.set_num_threads(threads)
 
-    buf = RecordBuffer()
+    # the start, one per record interval, and the last step (the limit, or a goal)
+    buf = RecordBuffer(total_steps // record_steps + 2)
     step = 0
     beckers = wp.gripper_mode == MODE_BECKERS  # pushed pucks lie on the floor
     n_clusters, n_held = world.record_into(buf, step)
