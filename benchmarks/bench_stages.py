@@ -273,7 +273,7 @@ def thread_speedup(name: str, n: int, threads: int, repeats: int, steps: int
 
 def record_cost(world: swarm.World, repeats: int) -> tuple[float, float]:
     """Median seconds of one record (``record_into``: labelling, copies) and of ``label``."""
-    buf = RecordBuffer(repeats)
+    buf = RecordBuffer(repeats, world.robots.xy.shape[0], world.pucks.xy.shape[0])
     rec, lab = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()

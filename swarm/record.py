@@ -19,11 +19,26 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-ARRAY_FIELDS = ("time_s", "n_clusters", "largest", "n_held", "robot_xy", "robot_theta",
-                "robot_holding", "puck_xy", "puck_level", "puck_holder", "puck_cluster")
+
+class RecordStore(NamedTuple):
+    """A block of records, written in place (``swarm.kernels.recording.record_world``):
+    the fields of ``Records`` with room for ``len(time_s)`` records."""
+
+    time_s: np.ndarray         # (cap,)
+    n_clusters: np.ndarray     # (cap,) int64
+    largest: np.ndarray        # (cap,) int64
+    n_held: np.ndarray         # (cap,) int64
+    robot_xy: np.ndarray       # (cap, n, 2)
+    robot_theta: np.ndarray    # (cap, n)
+    robot_holding: np.ndarray  # (cap, n) int64
+    puck_xy: np.ndarray        # (cap, p, 2)
+    puck_level: np.ndarray     # (cap, p) int32: per-puck integers fit int32, half the memory
+    puck_holder: np.ndarray    # (cap, p) int32
+    puck_cluster: np.ndarray   # (cap, p) int32
 
 
-_PUCK_INT_FIELDS = ("puck_level", "puck_holder", "puck_cluster")
+#: the fields of a record, in ``RecordStore``'s order
+ARRAY_FIELDS = RecordStore._fields
 
 
 class Cluster(NamedTuple):
@@ -62,65 +77,77 @@ class Records:
         return [cl for _, cl in out]
 
 
+def make_record_store(capacity: int, n_robots: int, n_pucks: int) -> RecordStore:
+    """Room for ``capacity`` records (``np.empty``: pages are touched as records are
+    written)."""
+    k, n, p = capacity, n_robots, n_pucks
+    i8, i4 = np.int64, np.int32
+    return RecordStore(np.empty(k), np.empty(k, i8), np.empty(k, i8), np.empty(k, i8),
+                       np.empty((k, n, 2)), np.empty((k, n)), np.empty((k, n), i8),
+                       np.empty((k, p, 2)), np.empty((k, p), i4), np.empty((k, p), i4),
+                       np.empty((k, p), i4))
+
+
+def record_bytes(n_robots: int, n_pucks: int) -> int:
+    """Bytes of one record of ``n_robots`` robots and ``n_pucks`` pucks."""
+    return 4 * 8 + n_robots * (2 + 1 + 1) * 8 + n_pucks * (2 * 8 + 3 * 4)
+
+
 #: address space reserved at once for records (bytes): a run's records up to this size
 #: are one block, handed out without a copy
 RESERVE_BYTES = 1 << 30
 
 
 class RecordBuffer:
-    """Writes records in place into preallocated blocks.
+    """The records of one run, written in place into preallocated blocks.
 
-    At the first record, each field gets a block with room for every record the run
-    can make (``capacity``), or for as many as ``RESERVE_BYTES`` holds; only the pages
-    of records written are touched, so the room left over costs address space, not
-    memory. ``freeze`` hands out views of a single block (no copy: a run's peak memory
-    is its records, not its records plus a stacked copy of its largest field) and
-    joins the blocks of the rare run that needed more.
+    The first block has room for every record the run can make (``capacity``), or for
+    as many as ``RESERVE_BYTES`` holds; only the pages of records written are touched,
+    so the room left over costs address space, not memory. ``freeze`` hands out views
+    of a single block (no copy: a run's peak memory is its records, not its records
+    plus a stacked copy of its largest field) and joins the blocks of the rare run
+    that needed more. A record is written by ``next_slot`` (the block and row to
+    write), then ``commit``.
     """
 
-    def __init__(self, capacity: int) -> None:
+    def __init__(self, capacity: int, n_robots: int, n_pucks: int) -> None:
         if capacity < 1:
             raise ValueError(f"RecordBuffer capacity must be >= 1, got {capacity}")
         self.capacity = int(capacity)
-        self._blocks: list[dict[str, np.ndarray]] = []
-        self._block_len = 0
+        self.n_robots, self.n_pucks = int(n_robots), int(n_pucks)
+        per = max(record_bytes(n_robots, n_pucks), 1)
+        self.block_len = max(1, min(self.capacity, RESERVE_BYTES // per))
+        self._blocks: list[RecordStore] = []
         self._count = 0
 
     def __len__(self) -> int:
         return self._count
 
-    def append(self, **row: Any) -> None:
+    def next_slot(self) -> tuple[RecordStore, int]:
+        """The block and row where the next record goes (a new block when the last is
+        full)."""
         k = self._count
         if k == self.capacity:
             raise IndexError(f"RecordBuffer is full ({self.capacity} records)")
-        if k == self._block_len * len(self._blocks):
-            self._blocks.append(self._new_block(row))
-        block, i = self._blocks[-1], k - self._block_len * (len(self._blocks) - 1)
-        for f in ARRAY_FIELDS:
-            block[f][i] = row[f]
-        self._count = k + 1
+        if k == self.block_len * len(self._blocks):
+            self._blocks.append(make_record_store(self.block_len, self.n_robots,
+                                                  self.n_pucks))
+        return self._blocks[-1], k - self.block_len * (len(self._blocks) - 1)
 
-    def _new_block(self, row: dict[str, Any]) -> dict[str, np.ndarray]:
-        shapes = {}
-        for f in ARRAY_FIELDS:
-            a = np.asarray(row[f])
-            # per-puck integers (levels, holders, labels) fit int32: half the memory
-            shapes[f] = (a.shape, np.dtype(np.int32) if f in _PUCK_INT_FIELDS else a.dtype)
-        if not self._blocks:
-            row_bytes = sum(math.prod(sh) * dt.itemsize for sh, dt in shapes.values())
-            self._block_len = max(1, min(self.capacity, RESERVE_BYTES // max(row_bytes, 1)))
-        return {f: np.empty((self._block_len,) + sh, dt) for f, (sh, dt) in shapes.items()}
+    def commit(self) -> None:
+        """The row ``next_slot`` gave is written: it is a record now."""
+        self._count += 1
 
     def freeze(self) -> Records:
-        """The records written so far (views of the buffer: do not append after this)."""
+        """The records written so far (views of the buffer: write no more after this)."""
         k = self._count
         if k == 0:
             return Records(**{f: np.zeros(0) for f in ARRAY_FIELDS})
         if len(self._blocks) == 1:
-            return Records(**{f: self._blocks[0][f][:k] for f in ARRAY_FIELDS})
-        last = k - self._block_len * (len(self._blocks) - 1)
-        return Records(**{f: np.concatenate([b[f] for b in self._blocks[:-1]]
-                                            + [self._blocks[-1][f][:last]])
+            return Records(**{f: getattr(self._blocks[0], f)[:k] for f in ARRAY_FIELDS})
+        last = k - self.block_len * (len(self._blocks) - 1)
+        return Records(**{f: np.concatenate([getattr(b, f) for b in self._blocks[:-1]]
+                                            + [getattr(self._blocks[-1], f)[:last]])
                           for f in ARRAY_FIELDS})
 
 

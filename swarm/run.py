@@ -37,6 +37,7 @@ from swarm.kernels.clusters import label_clusters
 from swarm.kernels.fixed import check_fixed_point_range
 from swarm.kernels.grid import make_csr_grid, make_puck_grid, puck_grid_build
 from swarm.kernels.grip import EVENT_NAMES, N_EVENTS, grip_all
+from swarm.kernels.recording import record_world
 from swarm.kernels.sense import sector_boundaries, sector_geometry, sense_all
 from swarm.params import MODE_BECKERS, WorldParams, steps_per, world_params
 from swarm.record import RecordBuffer, RunResult
@@ -49,6 +50,7 @@ from swarm.step import (
     STATUS_GOAL,
     STATUS_SIZE,
     Scratch,
+    _fingerprint,
     build_robot_grid,
     compiled_advance,
     make_thread_scratch,
@@ -152,6 +154,7 @@ class World:
         self.floor_all = np.full(p if self.wp.gripper_mode == MODE_BECKERS else 0, -1, np.int64)
         self.sizes = np.zeros(p, np.int32)
         self.centroids = np.zeros((p, 2))
+        self._record = None   # record_world's compiled overload, looked up at the first record
 
     def sense(self, step: int = 0) -> np.ndarray:
         """The observation rows every robot would get now (a copy), for inspection: every
@@ -192,30 +195,50 @@ class World:
             self.pgrid = make_puck_grid(wp.width, wp.height, wp.cluster_dist,
                                         self.pucks.xy.shape[0], self.capacity, self.keep_sorted)
 
+    def _label_holder(self) -> np.ndarray:
+        """The holders the labelling sees. A lifted puck (Tsankova's gripper) is in no
+        cluster; a puck in Beckers' scoop is pushed along the floor, so it counts where
+        it lies."""
+        return self.floor_all if self.wp.gripper_mode == MODE_BECKERS else self.pucks.holder
+
     def label(self) -> int:
-        """Label the clusters. A lifted puck (Tsankova's gripper) is in no cluster; a
-        puck in Beckers' scoop is pushed along the floor, so it counts where it lies."""
+        """Label the clusters (``labels``, ``sizes``, ``centroids``); returns their count."""
         c = self.cgrid
-        holder = self.floor_all if self.wp.gripper_mode == MODE_BECKERS else self.pucks.holder
-        return int(label_clusters(self.pucks.xy, holder, self.wp.cluster_dist,
+        return int(label_clusters(self.pucks.xy, self._label_holder(), self.wp.cluster_dist,
                                   c.start, c.items, c.cell_of, c.fill, c.shape, c.cell,
                                   self.parent, self.labels, self.sizes, self.centroids))
 
     def record_into(self, buf: RecordBuffer, step: int) -> tuple[int, int]:
-        n_clusters = self.label()
-        n_held = int(np.sum(self.robots.holding))
-        largest = int(self.sizes[:n_clusters].max()) if n_clusters else 0
-        buf.append(time_s=step * self.wp.dt, n_clusters=n_clusters, largest=largest,
-                   n_held=n_held, robot_xy=self.robots.xy, robot_theta=self.robots.theta,
-                   robot_holding=self.robots.holding,
-                   puck_xy=self.pucks.xy, puck_level=self.pucks.level,
-                   puck_holder=self.pucks.holder, puck_cluster=self.labels)
-        return n_clusters, n_held
+        """Label the clusters and write the world at ``step`` as the next record of
+        ``buf`` (one compiled call); returns (clusters, pucks held)."""
+        store, k = buf.next_slot()
+        r = self.robots
+        args = (store, k, step * self.wp.dt, r.xy, r.theta, r.holding, self.pucks,
+                self._label_holder(), self.wp.cluster_dist, self.cgrid, self.parent,
+                self.labels, self.sizes, self.centroids)
+        if self._record is None:   # the overload for these types, called directly after
+            self._record = _record_entry(args)
+        n_clusters, n_held = self._record(*args)
+        buf.commit()
+        return int(n_clusters), int(n_held)
 
 
 def run_threads(scenario: Scenario) -> int:
     """Threads a run uses: ``engine.threads``, at most the cores numba may use."""
     return max(1, min(scenario.engine.threads, numba.config.NUMBA_NUM_THREADS))
+
+
+_RECORD_ENTRIES: dict = {}
+
+
+def _record_entry(args: tuple) -> Any:
+    """``record_world``'s compiled overload for these arguments' types (looked up by their
+    fingerprint: typing the structs costs about a millisecond), to call directly."""
+    key = _fingerprint(args)
+    fn = _RECORD_ENTRIES.get(key)
+    if fn is None:
+        fn = _RECORD_ENTRIES[key] = record_world.compile(tuple(numba.typeof(a) for a in args))
+    return fn
 
 
 def check_memory(name: str, memory: np.ndarray, step: int, dt: float) -> None:
@@ -273,7 +296,8 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
         numba.set_num_threads(threads)
 
     # the start, one per record interval, and the last step (the limit, or a goal)
-    buf = RecordBuffer(total_steps // record_steps + 2)
+    buf = RecordBuffer(total_steps // record_steps + 2, world.robots.xy.shape[0],
+                       world.pucks.xy.shape[0])
     step = 0
     beckers = wp.gripper_mode == MODE_BECKERS  # pushed pucks lie on the floor
     n_clusters, n_held = world.record_into(buf, step)

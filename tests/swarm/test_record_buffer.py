@@ -1,4 +1,7 @@
-"""The record store: rows come back exactly as written, in blocks or in one."""
+"""The record store: rows come back exactly as written, in blocks or in one; a record is
+the world at its step, with its clusters."""
+
+from dataclasses import fields
 
 import numpy as np
 import pytest
@@ -17,14 +20,27 @@ def _row(k: int, n: int = 3, p: int = 4) -> dict:
                 puck_holder=rng.integers(-1, n, p), puck_cluster=rng.integers(-1, p, p))
 
 
+def _append(buf: RecordBuffer, row: dict) -> None:
+    store, k = buf.next_slot()
+    for f in ARRAY_FIELDS:
+        getattr(store, f)[k] = row[f]
+    buf.commit()
+
+
+def test_the_store_holds_the_fields_of_a_record():
+    assert record.RecordStore._fields == tuple(f.name for f in fields(record.Records))
+    assert record.record_bytes(3, 4) == sum(
+        a[0].nbytes for a in record.make_record_store(1, 3, 4))
+
+
 @pytest.mark.parametrize("reserve", [1 << 30, 1, 300])
 def test_records_come_back_as_written(monkeypatch, reserve):
-    # 1 byte: a block per record; 300 bytes: blocks of a few records, the last part-filled
+    # 1 byte: a block per record; 300 bytes: blocks of two records, the last part-filled
     monkeypatch.setattr(record, "RESERVE_BYTES", reserve)
     rows = [_row(k) for k in range(7)]
-    buf = RecordBuffer(10)
+    buf = RecordBuffer(10, 3, 4)
     for r in rows:
-        buf.append(**r)
+        _append(buf, r)
     assert len(buf) == 7
     rec = buf.freeze()
     assert len(rec) == 7
@@ -37,22 +53,41 @@ def test_records_come_back_as_written(monkeypatch, reserve):
 
 
 def test_a_full_buffer_refuses_another_record():
-    buf = RecordBuffer(2)
-    buf.append(**_row(0))
-    buf.append(**_row(1))
+    buf = RecordBuffer(2, 3, 4)
+    _append(buf, _row(0))
+    _append(buf, _row(1))
     with pytest.raises(IndexError, match="full"):
-        buf.append(**_row(2))
+        buf.next_slot()
     with pytest.raises(ValueError, match="capacity"):
-        RecordBuffer(0)
+        RecordBuffer(0, 3, 4)
 
 
-def test_a_record_is_a_copy_of_the_world_not_a_view():
-    row = _row(0)
-    buf = RecordBuffer(3)
-    buf.append(**row)
-    before = row["puck_xy"].copy()
-    row["puck_xy"][:] = -1.0           # the world moves on after the record
-    assert np.array_equal(buf.freeze().puck_xy[0], before)
+def test_a_record_is_the_world_at_its_step_and_stays_so():
+    cd = swarm.World(swarm.Scenario(), 0).wp.cluster_dist
+    g = 0.9 * cd   # within one cluster distance, more than a diameter apart
+    pts = [[0.5, 0.5], [0.5 + g, 0.5], [0.5 + 2 * g, 0.5], [0.9, 0.9], [0.2, 0.9],
+           [0.2 + g, 0.9]]
+    s = swarm.scenario.build_scenario({"robots": {"count": 3},
+                                       "pucks": {"layout": "custom", "positions": pts}})
+    w = swarm.World(s, 5)
+    w.pucks.holder[5] = 1   # lifted: in no cluster, so puck 4 is alone
+    w.robots.holding[1] = 1
+    buf = RecordBuffer(2, 3, 6)
+    assert w.record_into(buf, 7) == (3, 1)   # {0, 1, 2}, {3}, {4}; one puck held
+    rec = buf.freeze()
+    assert rec.time_s[0] == 7 * s.time.dt and rec.n_held[0] == 1
+    assert rec.n_clusters[0] == 3 and rec.largest[0] == 3
+    lab = rec.puck_cluster[0]
+    assert lab[5] == -1 and lab[0] == lab[1] == lab[2] and len({lab[0], lab[3], lab[4]}) == 3
+    assert np.array_equal(rec.robot_xy[0], w.robots.xy)
+    assert np.array_equal(rec.robot_theta[0], w.robots.theta)
+    assert np.array_equal(rec.robot_holding[0], [0, 1, 0])
+    assert np.array_equal(rec.puck_xy[0], pts)
+    assert np.array_equal(rec.puck_holder[0], [-1, -1, -1, -1, -1, 1])
+    assert np.array_equal(rec.puck_level[0], w.pucks.level)
+    w.pucks.xy[:] = -1.0                 # the world moves on after the record
+    w.robots.xy[:] = -1.0
+    assert np.array_equal(rec.puck_xy[0], pts) and np.all(rec.robot_xy[0] != -1.0)
 
 
 @pytest.mark.parametrize("limit_s, every_s, expected", [
