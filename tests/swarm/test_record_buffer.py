@@ -33,15 +33,16 @@ def test_the_store_holds_the_fields_of_a_record():
         a[0].nbytes for a in record.make_record_store(1, 3, 4))
 
 
-@pytest.mark.parametrize("reserve", [1 << 30, 1, 300])
+@pytest.mark.parametrize("reserve", [1 << 30, 1, 500])
 def test_records_come_back_as_written(monkeypatch, reserve):
-    # 1 byte: a block per record; 300 bytes: blocks of two records, the last part-filled
+    # a record of 3 robots and 4 pucks is 240 bytes: 1 byte reserved gives a block per
+    # record, 500 bytes blocks of two records (the last of the four part-filled)
     monkeypatch.setattr(record, "RESERVE_BYTES", reserve)
     rows = [_row(k) for k in range(7)]
     buf = RecordBuffer(10, 3, 4)
     for r in rows:
         _append(buf, r)
-    assert len(buf) == 7
+    assert len(buf) == 7 and len(buf._blocks) == {1 << 30: 1, 1: 7, 500: 4}[reserve]
     rec = buf.freeze()
     assert len(rec) == 7
     for f in ARRAY_FIELDS:
