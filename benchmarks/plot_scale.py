@@ -29,7 +29,7 @@ def cost_ratio_target(report: dict) -> float:
 def plot(report: dict, out: Path) -> Path:
     """Write the PNG and return its path."""
     target = cost_ratio_target(report)
-    fig, ax = plt.subplots(figsize=(7.0, 4.5), dpi=120)
+    fig, ax = plt.subplots(figsize=(9.0, 4.5), dpi=120)
     lowest: dict[int, tuple[float, int]] = {}
     for name, rows in report["scale"].items():
         series = sorted((r for r in rows if r["label"].startswith("n=")), key=lambda r: r["robots"])
@@ -60,12 +60,15 @@ def plot(report: dict, out: Path) -> Path:
         ax.plot([nbl["robots"]], [1e9 / nbl["numpy_robot_steps_per_s_cpu"]], "kx", ms=9)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    if lowest:   # room for the puck counts under the lowest curve, and beside the ends
+        ax.set_xlim(min(lowest) / 2.2, max(lowest) * 1.8)
+        ax.set_ylim(bottom=min(y for y, _ in lowest.values()) / 2)
     ax.set_xlabel("robots (arena side 1.5 m * sqrt(n / 2))")
     ax.set_ylabel("CPU ns per robot-step")
     cpu = report.get("machine", {}).get("cpu_model", "")
     ax.set_title(f"Engine cost per robot-step vs swarm size\n{cpu}", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off the curves
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)
