@@ -3,8 +3,8 @@
 A record is what ``swarm.record.Records`` keeps per record interval. Labelling the
 clusters and copying the robots' and pucks' state into the record store's row is one
 compiled call (``record_world``), instead of a labelling call and a dozen array
-copies from Python: at the canonical scenario a run records every 60 s, and the
-orchestration of a record cost as much as a thousand robot-steps.
+copies from Python, which cost 17-20 us a record at the canonical scenario (about 70
+robot-steps); the compiled call costs 5-9 us.
 """
 
 import numpy as np
