@@ -158,15 +158,8 @@ def trace_mechanism(scen: Scenario, controller: str, seed: int,
     back-off), so no pick-up is missed.
     """
     from swarm.controller import params_to_array
-    from swarm.run import (
-        World,
-        compiled_advance,
-        own_memory,
-        resolve_controller,
-        resolve_params,
-        senses_of,
-    )
-    from swarm.step import STATUS_OK
+    from swarm.run import World, own_memory, resolve_controller, resolve_params, senses_of
+    from swarm.step import STATUS_OK, compiled_advance
 
     ctrl = resolve_controller(controller)
     params = resolve_params(ctrl, controller_params)

@@ -134,9 +134,12 @@ class RecordBuffer:
                                                   self.n_pucks))
         return self._blocks[-1], k - self.block_len * (len(self._blocks) - 1)
 
-    def commit(self) -> None:
-        """The row ``next_slot`` gave is written: it is a record now."""
-        self._count += 1
+    def commit(self, rows: int = 1) -> None:
+        """The row ``next_slot`` gave (and the ``rows - 1`` after it, in its block) are
+        written: they are records now."""
+        if rows < 0 or self._count + rows > self.block_len * len(self._blocks):
+            raise IndexError(f"RecordBuffer.commit({rows}): past the rows handed out")
+        self._count += rows
 
     def freeze(self) -> Records:
         """The records written so far (views of the buffer: write no more after this)."""

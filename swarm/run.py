@@ -40,19 +40,30 @@ from swarm.kernels.grip import EVENT_NAMES, N_EVENTS, grip_all
 from swarm.kernels.recording import record_world
 from swarm.kernels.sense import sector_boundaries, sector_geometry, sense_all
 from swarm.params import MODE_BECKERS, WorldParams, steps_per, world_params
-from swarm.record import RecordBuffer, RunResult
+from swarm.record import RecordBuffer, RecordStore, RunResult
 from swarm.scenario import Scenario, ScenarioError
 from swarm.state import initial_state
 from swarm.step import (
     FAULT_MESSAGES,
     FAULT_RAISED,
+    REC_BECKERS,
+    REC_CLUSTERS,
+    REC_HAS_PUCKS,
+    REC_HELD,
+    REC_ROW,
+    REC_ROWS,
+    REC_SIZE,
+    REC_STEP,
+    REC_STOP,
+    REC_STOP_NONE,
     STATUS_FAULT,
     STATUS_GOAL,
     STATUS_SIZE,
+    Recorder,
     Scratch,
     _fingerprint,
     build_robot_grid,
-    compiled_advance,
+    compiled_run,
     make_thread_scratch,
     move_all,
     python_advance,
@@ -154,6 +165,7 @@ class World:
         self.floor_all = np.full(p if self.wp.gripper_mode == MODE_BECKERS else 0, -1, np.int64)
         self.sizes = np.zeros(p, np.int32)
         self.centroids = np.zeros((p, 2))
+        self.floor = np.zeros(p, np.int8)
         self._record = None   # record_world's compiled overload, looked up at the first record
 
     def sense(self, step: int = 0) -> np.ndarray:
@@ -206,7 +218,13 @@ class World:
         c = self.cgrid
         return int(label_clusters(self.pucks.xy, self._label_holder(), self.wp.cluster_dist,
                                   c.start, c.items, c.cell_of, c.fill, c.shape, c.cell,
-                                  self.parent, self.labels, self.sizes, self.centroids))
+                                  self.parent, self.labels, self.sizes, self.centroids,
+                                  self.floor))
+
+    def recorder(self, store: RecordStore, state: np.ndarray) -> Recorder:
+        """What the compiled run loop records into: ``store`` and the labelling's buffers."""
+        return Recorder(store, self._label_holder(), self.cgrid, self.parent, self.labels,
+                        self.sizes, self.centroids, self.floor, state)
 
     def record_into(self, buf: RecordBuffer, step: int) -> tuple[int, int]:
         """Label the clusters and write the world at ``step`` as the next record of
@@ -215,7 +233,7 @@ class World:
         r = self.robots
         args = (store, k, step * self.wp.dt, r.xy, r.theta, r.holding, self.pucks,
                 self._label_holder(), self.wp.cluster_dist, self.cgrid, self.parent,
-                self.labels, self.sizes, self.centroids)
+                self.labels, self.sizes, self.centroids, self.floor)
         if self._record is None:   # the overload for these types, called directly after
             self._record = _record_entry(args)
         n_clusters, n_held = self._record(*args)
@@ -287,9 +305,8 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     batch = is_batch(ctrl)
     threads = run_threads(scenario) if ctrl.compiled and not batch else 1
     tscratch = make_thread_scratch(threads, world.scratch) if threads > 1 else None
-    loop = compiled_advance(wp, world.robots, world.pucks, world.obst, world.pgrid,
-                            world.rgrid, world.scratch, tscratch) \
-        if ctrl.compiled and not batch else None
+    compiled = ctrl.compiled and not batch
+    loop = None   # the compiled run loop, made at its first call (it types the record store)
     stepper = BatchStepper(world) if batch else None
     extra = () if tscratch is None else (tscratch,)
     if threads > 1:
@@ -302,16 +319,30 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     beckers = wp.gripper_mode == MODE_BECKERS  # pushed pucks lie on the floor
     n_clusters, n_held = world.record_into(buf, step)
     finished = has_pucks and n_clusters == 1 and (n_held == 0 or beckers)
+    rec_state = np.zeros(REC_SIZE, np.int64)
+    rec_state[REC_HAS_PUCKS] = has_pucks
+    rec_state[REC_BECKERS] = beckers
     goal_reached = False
     while not finished and step < total_steps:
-        next_record = (step // record_steps + 1) * record_steps
-        chunk = min(next_record, total_steps) - step
-        args = (step, chunk, world.seed, wp, world.robots, world.pucks, world.obst,
-                world.pgrid, world.rgrid, world.scratch, memory, cparams, world.mask_ones)
         status = world.scratch.status
-        if loop is not None:
+        recorded = -1   # the step whose record the compiled loop wrote last
+        if compiled:
+            # one call runs record interval after record interval, writing the records
+            # as they fall due, until the run ends or something needs Python
+            store, row = buf.next_slot()
+            rec_state[REC_ROW] = row
+            rec_state[REC_ROWS] = store.time_s.shape[0]
+            rec_state[REC_STEP] = -1
+            rec_state[REC_STOP] = REC_STOP_NONE
+            rec = world.recorder(store, rec_state)
+            if loop is None:
+                loop = compiled_run(wp, world.robots, world.pucks, world.obst, world.pgrid,
+                                    world.rgrid, world.scratch, rec, tscratch)
             try:
-                done, raised = loop(ctrl.decide, *args, *extra), None
+                done = loop(ctrl.decide, step, total_steps, record_steps, world.seed, wp,
+                            world.robots, world.pucks, world.obst, world.pgrid, world.rgrid,
+                            world.scratch, memory, cparams, world.mask_ones, *extra, rec)
+                raised = None
             except Exception as exc:  # noqa: BLE001 - raised inside the compiled decide
                 robot, at = int(status[4]), int(status[5])
                 who = f"robot {robot}" if robot >= 0 else \
@@ -320,10 +351,18 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
                     f"controller {ctrl.name!r}, {who}, step {at} "
                     f"(t = {at * wp.dt:.1f} s) {FAULT_MESSAGES[FAULT_RAISED]}: "
                     f"{type(exc).__name__}: {exc}") from exc
-        elif stepper is not None:
-            done, raised = batch_advance(ctrl, stepper, step, chunk, memory, cparams)
+            buf.commit(int(rec_state[REC_ROW]) - row)
+            recorded = int(rec_state[REC_STEP])
         else:
-            done, raised = python_advance(ctrl.decide, *args)
+            next_record = (step // record_steps + 1) * record_steps
+            chunk = min(next_record, total_steps) - step
+            if stepper is not None:
+                done, raised = batch_advance(ctrl, stepper, step, chunk, memory, cparams)
+            else:
+                done, raised = python_advance(ctrl.decide, step, chunk, world.seed, wp,
+                                              world.robots, world.pucks, world.obst,
+                                              world.pgrid, world.rgrid, world.scratch, memory,
+                                              cparams, world.mask_ones)
         step += done
         if status[0] == STATUS_FAULT:
             robot, code, at = int(status[1]), int(status[2]), int(status[3])
@@ -346,7 +385,10 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
             goal_reached = True
             world.record_into(buf, step)
             break
-        if step % record_steps == 0 or step == total_steps:
+        if step == recorded:
+            n_clusters, n_held = int(rec_state[REC_CLUSTERS]), int(rec_state[REC_HELD])
+            finished = has_pucks and n_clusters == 1 and (n_held == 0 or beckers)
+        elif step % record_steps == 0 or step == total_steps:
             check_memory(ctrl.name, memory, step, wp.dt)
             n_clusters, n_held = world.record_into(buf, step)
             finished = has_pucks and n_clusters == 1 and (n_held == 0 or beckers)

@@ -60,6 +60,7 @@ from swarm.kernels.grid import CsrGrid, PuckGrid, cell_range, csr_build
 from swarm.kernels.grip import EVENT_CLIPPED, grip_all
 from swarm.kernels.inlining import inlined
 from swarm.kernels.kinematics import clip, kanayama_cs
+from swarm.kernels.recording import record_world
 from swarm.kernels.sense import sense_all, sense_all_threads
 from swarm.params import WorldParams
 from swarm.state import Obstacles, Pucks, Robots
@@ -421,6 +422,102 @@ def _advance_threads_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, p
     return done
 
 
+# the compiled run loop's record state (``Recorder.state``, int64)
+REC_ROW = 0        # the next row of ``store`` to write
+REC_ROWS = 1       # rows in ``store``
+REC_STEP = 2       # the step of the last record the loop wrote (-1: none)
+REC_CLUSTERS = 3   # its cluster count
+REC_HELD = 4       # its pucks held
+REC_STOP = 5       # why the loop stopped before the limit (REC_STOP_*)
+REC_HAS_PUCKS = 6  # 1 if the world has pucks (a run can finish)
+REC_BECKERS = 7    # 1 for Beckers' gripper (a pushed puck lies on the floor)
+REC_SIZE = 8
+REC_STOP_NONE = 0      # the limit, a fault, a reached goal or a full puck-grid cell
+REC_STOP_FINISHED = 1  # the pucks form one cluster (and none is lifted)
+REC_STOP_FULL = 2      # a record is due and ``store`` is full: the caller records it
+REC_STOP_MEMORY = 3    # a record is due and the controller memory is not finite
+
+
+class Recorder(NamedTuple):
+    """What the compiled run loop records into (``swarm.record.RecordStore`` rows) and the
+    labelling's buffers; ``state`` (REC_SIZE,) int64 carries rows and outcomes."""
+
+    store: Any               # swarm.record.RecordStore
+    label_holder: np.ndarray  # (p,) holders the labelling sees
+    cgrid: CsrGrid           # the labelling's cell list
+    parent: np.ndarray       # (p,) int32
+    labels: np.ndarray       # (p,) int32
+    sizes: np.ndarray        # (p,) int32
+    centroids: np.ndarray    # (p, 2)
+    floor: np.ndarray        # (p,) int8
+    state: np.ndarray        # (REC_SIZE,) int64
+
+
+@njit(cache=True, _nrt=False)
+def _record_due(step, total_steps, record_steps, wp, robots, pucks, pgrid, status, memory, rec):
+    """After a chunk of the run loop: write the record due at ``step``, if any; whether
+    the loop goes on (not after a fault, a reached goal, a full puck-grid cell, the last
+    record, or a record it must leave to the caller)."""
+    if status[0] != STATUS_OK:
+        return False
+    st = rec.state
+    if step % record_steps == 0 or step == total_steps:
+        for i in range(memory.shape[0]):
+            for j in range(memory.shape[1]):
+                if not math.isfinite(memory[i, j]):
+                    st[REC_STOP] = REC_STOP_MEMORY   # the caller names robot and slot
+                    return False
+        if st[REC_ROW] == st[REC_ROWS]:
+            st[REC_STOP] = REC_STOP_FULL
+            return False
+        n_clusters, n_held = record_world(
+            rec.store, st[REC_ROW], step * wp.dt, robots.xy, robots.theta, robots.holding,
+            pucks, rec.label_holder, wp.cluster_dist, rec.cgrid, rec.parent, rec.labels,
+            rec.sizes, rec.centroids, rec.floor)
+        st[REC_ROW] += 1
+        st[REC_STEP] = step
+        st[REC_CLUSTERS] = n_clusters
+        st[REC_HELD] = n_held
+        if st[REC_HAS_PUCKS] != 0 and n_clusters == 1 and (n_held == 0 or st[REC_BECKERS] != 0):
+            st[REC_STOP] = REC_STOP_FINISHED
+            return False
+    return pgrid.shape[2] == 0
+
+
+_advance = njit(cache=True, _nrt=False)(_advance_py)
+_advance_threads = njit(cache=True, _nrt=False)(_advance_threads_py)
+
+
+def _run_py(decide, step0, total_steps, record_steps, seed, wp, robots, pucks, obst, pgrid,
+            rgrid, scratch, memory, cparams, mask_ones, rec):
+    """``_advance_py`` record interval after record interval up to ``total_steps``, each
+    record written as it falls due (``_record_due``): one call for a whole run unless it
+    stops. Returns the steps done."""
+    step = step0
+    while step < total_steps:
+        chunk = min((step // record_steps + 1) * record_steps, total_steps) - step
+        step += _advance(decide, step, chunk, seed, wp, robots, pucks, obst, pgrid, rgrid,
+                         scratch, memory, cparams, mask_ones)
+        if not _record_due(step, total_steps, record_steps, wp, robots, pucks, pgrid,
+                           scratch.status, memory, rec):
+            break
+    return step - step0
+
+
+def _run_threads_py(decide, step0, total_steps, record_steps, seed, wp, robots, pucks, obst,
+                    pgrid, rgrid, scratch, memory, cparams, mask_ones, tscratch, rec):
+    """``_run_py`` over ``_advance_threads_py``."""
+    step = step0
+    while step < total_steps:
+        chunk = min((step // record_steps + 1) * record_steps, total_steps) - step
+        step += _advance_threads(decide, step, chunk, seed, wp, robots, pucks, obst, pgrid,
+                                 rgrid, scratch, memory, cparams, mask_ones, tscratch)
+        if not _record_due(step, total_steps, record_steps, wp, robots, pucks, pgrid,
+                           scratch.status, memory, rec):
+            break
+    return step - step0
+
+
 def _fingerprint(x: Any) -> Any:
     """What numba's type of ``x`` depends on (arrays: dtype, ndim, layout and flags;
     tuples: their class and items), at a fraction of the cost of ``numba.typeof``."""
@@ -461,8 +558,8 @@ class BoundDecide:
     once.
 
     Passed the dispatcher itself, numba looks both up through Python at every call of
-    the loop (hashing the signature's types twice): about 250 us per call, i.e. per
-    record interval of a run (a call of one step: about 300 us before, 30 us now). numba's
+    the loop (hashing the signature's types twice): about 250 us per call (a call of one
+    step: about 300 us before, 30 us now). numba's
     unboxing asks an argument for ``__wrapper_address__()`` and, if it is a
     ``Dispatcher``, for ``get_compile_result(sig)`` (for the native entry); this object
     answers both from the addresses of the dispatcher's own ``DECIDE_SIG`` overload, so
@@ -534,6 +631,24 @@ def compiled_advance(wp, robots, pucks, obst, pgrid, rgrid, scratch,
         if tscratch is not None:
             sig = types.int64(*sig.args, numba.typeof(tscratch))
             py = _advance_threads_py
+        fn = _compiled[key] = CompiledLoop(njit(sig, cache=True, _nrt=False)(py), sig)
+    return fn
+
+
+def compiled_run(wp, robots, pucks, obst, pgrid, rgrid, scratch, rec: Recorder,
+                 tscratch: ThreadScratch | None = None) -> CompiledLoop:
+    """The machine-code run loop (``_run_py``; ``_run_threads_py`` with ``tscratch``) for
+    these argument types, called like them (compiled once, cached on disk)."""
+    key = ("run", _fingerprint((wp, robots, pucks, obst, pgrid, rgrid, scratch, tscratch, rec)))
+    fn = _compiled.get(key)
+    if fn is None:
+        base = _loop_signature(wp, robots, pucks, obst, pgrid, rgrid, scratch).args
+        args = (base[0], types.int64, types.int64, types.int64) + base[3:]
+        py = _run_py
+        if tscratch is not None:
+            args += (numba.typeof(tscratch),)
+            py = _run_threads_py
+        sig = types.int64(*args, numba.typeof(rec))
         fn = _compiled[key] = CompiledLoop(njit(sig, cache=True, _nrt=False)(py), sig)
     return fn
 

@@ -10,7 +10,6 @@ Labels are canonical: clusters are numbered in the order of their lowest puck
 index, so the labelling does not depend on the grid or the union order.
 """
 
-import numpy as np
 from numba import njit
 
 from swarm.kernels.grid import cell_coords, csr_build
@@ -40,18 +39,17 @@ def _union(parent, a, b):
         parent[ra] = rb
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def label_clusters(puck_xy, puck_holder, cluster_dist, start, items, cell_of, fill, shape,
-                   cell, parent, labels, sizes, centroids):
+                   cell, parent, labels, sizes, centroids, floor):
     """Label floor pucks; returns the number of clusters.
 
     Writes labels (p,) (-1 for held pucks), sizes (p,) and centroids (p, 2),
     of which the first n_clusters entries are valid. The CSR buffers
     (start, items, cell_of, fill, shape, cell) must describe a grid whose cell
-    side is >= cluster_dist.
+    side is >= cluster_dist; ``floor`` (p,) int8 is scratch (1 for a floor puck).
     """
     p = puck_xy.shape[0]
-    floor = np.empty(p, np.int8)   # 1 for a floor puck (the labelling's only allocation)
     for k in range(p):
         floor[k] = 1 if puck_holder[k] < 0 else 0
         parent[k] = k

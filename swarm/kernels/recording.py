@@ -13,17 +13,17 @@ from numba import njit
 from swarm.kernels.clusters import label_clusters
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def record_world(store, k, t, robot_xy, robot_theta, robot_holding, pucks, label_holder,
-                 cluster_dist, cgrid, parent, labels, sizes, centroids):
+                 cluster_dist, cgrid, parent, labels, sizes, centroids, floor):
     """Label the clusters and write record ``k`` of ``store`` (``swarm.record.RecordStore``):
     time ``t``, cluster count, largest cluster, pucks held, robot poses and every puck's
     position, level, holder and cluster label. ``label_holder`` is the holder array the
-    labelling sees (a puck with a holder >= 0 is in no cluster). Returns (clusters,
-    pucks held)."""
+    labelling sees (a puck with a holder >= 0 is in no cluster); parent, labels, sizes,
+    centroids and floor are the labelling's buffers. Returns (clusters, pucks held)."""
     n_clusters = label_clusters(pucks.xy, label_holder, cluster_dist, cgrid.start,
                                 cgrid.items, cgrid.cell_of, cgrid.fill, cgrid.shape, cgrid.cell,
-                                parent, labels, sizes, centroids)
+                                parent, labels, sizes, centroids, floor)
     largest = 0
     for c in range(n_clusters):
         largest = max(largest, np.int64(sizes[c]))

@@ -23,7 +23,7 @@ def label(xy, dist):
     labels = np.full(p, -1)
     n = label_clusters(xy, np.full(p, -1), dist, g.start, g.items, g.cell_of, g.fill,
                        g.shape, g.cell, np.zeros(p, np.int64), labels, np.zeros(p, np.int64),
-                       np.zeros((p, 2)))
+                       np.zeros((p, 2)), np.zeros(p, np.int8))
     return n, labels.tolist()
 
 

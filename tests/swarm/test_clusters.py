@@ -16,7 +16,8 @@ def label(xy, holder, width=1.5, height=1.5):
     sizes = np.zeros(p, np.int64)
     cent = np.zeros((p, 2))
     n = label_clusters(np.asfortranarray(xy), holder, DIST, g.start, g.items, g.cell_of,
-                       g.fill, g.shape, g.cell, np.zeros(p, np.int64), labels, sizes, cent)
+                       g.fill, g.shape, g.cell, np.zeros(p, np.int64), labels, sizes, cent,
+                       np.zeros(p, np.int8))
     return n, labels, sizes[:n], cent[:n]
 
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import swarm
-from swarm import record
+from swarm import record, registry
+from swarm.batch import as_batch
 from swarm.record import ARRAY_FIELDS, RecordBuffer
 
 
@@ -103,3 +104,38 @@ def test_a_run_records_the_start_every_interval_and_the_end(limit_s, every_s, ex
     assert np.allclose(res.records.time_s, expected)
     # every record holds every puck
     assert res.records.puck_xy.shape == (len(expected), s.pucks.grid_rows * s.pucks.grid_cols, 2)
+
+
+@pytest.mark.parametrize("rows_per_block", [None, 3, 1])
+def test_the_compiled_run_loop_records_as_the_python_loop_does(monkeypatch, rows_per_block):
+    # the compiled loop writes the records as they fall due; the per-robot path through
+    # Python (the same rules, RowsAsBatch) writes each from Python. Small blocks make the
+    # compiled loop stop at a full block and leave that record to Python.
+    if rows_per_block is not None:
+        monkeypatch.setattr(record, "RESERVE_BYTES", rows_per_block * record.record_bytes(2, 49))
+    s = swarm.apply_overrides(swarm.Scenario(), ["time.limit_s=20", "time.record_every_s=0.5"])
+    compiled = swarm.run(s, "random_walk", seed=2)
+    python = swarm.run(s, as_batch(registry.get("random_walk")), seed=2)
+    assert len(compiled.records) == len(python.records) == 41
+    for f in ARRAY_FIELDS:
+        assert np.array_equal(getattr(compiled.records, f), getattr(python.records, f)), f
+
+
+def test_a_run_that_gathers_its_pucks_stops_at_that_record_in_either_loop():
+    # three pucks that random_walk gathers into one cluster within the limit (seed 4:
+    # at t = 335 s, the 68th record; one cluster earlier, but with a puck lifted): both
+    # loops stop at the same record
+    s = swarm.scenario.build_scenario({
+        "pucks": {"layout": "custom", "positions": [[0.6, 0.6], [0.75, 0.6], [0.9, 0.7]]},
+        "time": {"limit_s": 1800, "record_every_s": 5}})
+    compiled = swarm.run(s, "random_walk", seed=4)
+    python = swarm.run(s, as_batch(registry.get("random_walk")), seed=4)
+    for res in (compiled, python):
+        assert not res.censored and res.foraging_time_s == res.records.time_s[-1] == 335.0
+        rec = res.records
+        # finished: one cluster and no puck lifted; never before the last record
+        assert rec.n_clusters[-1] == 1 and rec.n_held[-1] == 0
+        assert ((rec.n_clusters[:-1] > 1) | (rec.n_held[:-1] > 0)).all()
+    assert compiled.n_steps == python.n_steps == 3350
+    for f in ARRAY_FIELDS:
+        assert np.array_equal(getattr(compiled.records, f), getattr(python.records, f)), f
