@@ -102,6 +102,8 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
         if not data:
             continue
         rounds = next(iter(data["controllers"].values()))["rounds"]
+        if "before_commit" in data:
+            title += f" (commit {data['before_commit']} -> {data['after_commit']})"
         out += [f"## Before and after {title}, alternating in one run (`{name}`)",
                 "", f"Full canonical runs (median of seeds, median of {len(rounds)} alternating "
                 f"rounds; load average {data['load_average_start'][0]:.1f} to "
