@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numba
 import numpy as np
 from numba import njit, types
 
@@ -44,6 +43,7 @@ from swarm.step import (
     BoundDecide,
     build_robot_grid,
     check_command,
+    entry_point,
     move_all,
     track_all,
 )
@@ -107,12 +107,6 @@ def finish_step(step, sense_next, wp, robots, pucks, obst, pgrid, rgrid, scratch
     return 1
 
 
-def _entry_point(dispatcher: Any, args: tuple) -> Any:
-    """The compiled overload of ``dispatcher`` for ``args``' types, called directly (no
-    per-call type resolution); compiled or loaded from the cache on first use."""
-    return dispatcher.compile(tuple(numba.typeof(a) for a in args))
-
-
 class BatchStepper:
     """The compiled stages of one world, bound to its arrays: ``prepare(step)`` and
     ``finish(step, sense_next)`` cost one entry-point call each."""
@@ -125,8 +119,8 @@ class BatchStepper:
     def _bind(self) -> None:
         w = self.world
         self._tail = (w.wp, w.robots, w.pucks, w.obst, w.pgrid, w.rgrid, w.scratch, w.mask_ones)
-        self._prepare = _entry_point(prepare_step, (0, *self._tail))
-        self._finish = _entry_point(finish_step, (0, True, *self._tail))
+        self._prepare = entry_point(prepare_step, (0, *self._tail))
+        self._finish = entry_point(finish_step, (0, True, *self._tail))
         self._bound_grid = w.pgrid
 
     def _current(self) -> tuple:

@@ -90,7 +90,7 @@ def make_record_store(capacity: int, n_robots: int, n_pucks: int) -> RecordStore
 
 def record_bytes(n_robots: int, n_pucks: int) -> int:
     """Bytes of one record of ``n_robots`` robots and ``n_pucks`` pucks."""
-    return 4 * 8 + n_robots * (2 + 1 + 1) * 8 + n_pucks * (2 * 8 + 3 * 4)
+    return sum(a.nbytes for a in make_record_store(1, n_robots, n_pucks))
 
 
 #: address space reserved at once for records (bytes): a run's records up to this size

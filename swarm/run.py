@@ -46,27 +46,25 @@ from swarm.state import initial_state
 from swarm.step import (
     FAULT_MESSAGES,
     FAULT_RAISED,
-    REC_BECKERS,
     REC_CLUSTERS,
-    REC_HAS_PUCKS,
     REC_HELD,
     REC_ROW,
     REC_ROWS,
     REC_SIZE,
     REC_STEP,
-    REC_STOP,
-    REC_STOP_NONE,
     STATUS_FAULT,
     STATUS_GOAL,
     STATUS_SIZE,
     Recorder,
     Scratch,
-    _fingerprint,
     build_robot_grid,
     compiled_run,
+    entry_point,
+    gathered,
     make_thread_scratch,
     move_all,
     python_advance,
+    steps_to_record,
     track_all,
 )
 
@@ -235,7 +233,7 @@ class World:
                 self._label_holder(), self.wp.cluster_dist, self.cgrid, self.parent,
                 self.labels, self.sizes, self.centroids, self.floor)
         if self._record is None:   # the overload for these types, called directly after
-            self._record = _record_entry(args)
+            self._record = entry_point(record_world, args)
         n_clusters, n_held = self._record(*args)
         buf.commit()
         return int(n_clusters), int(n_held)
@@ -244,19 +242,6 @@ class World:
 def run_threads(scenario: Scenario) -> int:
     """Threads a run uses: ``engine.threads``, at most the cores numba may use."""
     return max(1, min(scenario.engine.threads, numba.config.NUMBA_NUM_THREADS))
-
-
-_RECORD_ENTRIES: dict = {}
-
-
-def _record_entry(args: tuple) -> Any:
-    """``record_world``'s compiled overload for these arguments' types (looked up by their
-    fingerprint: typing the structs costs about a millisecond), to call directly."""
-    key = _fingerprint(args)
-    fn = _RECORD_ENTRIES.get(key)
-    if fn is None:
-        fn = _RECORD_ENTRIES[key] = record_world.compile(tuple(numba.typeof(a) for a in args))
-    return fn
 
 
 def check_memory(name: str, memory: np.ndarray, step: int, dt: float) -> None:
@@ -301,14 +286,13 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     cparams = params_to_array(params)
     total_steps = steps_per(scenario.time.limit_s, wp.dt)
     record_steps = int(wp.record_steps)
-    has_pucks = world.pucks.xy.shape[0] > 0
+    n_pucks = world.pucks.xy.shape[0]
     batch = is_batch(ctrl)
     threads = run_threads(scenario) if ctrl.compiled and not batch else 1
     tscratch = make_thread_scratch(threads, world.scratch) if threads > 1 else None
     compiled = ctrl.compiled and not batch
     loop = None   # the compiled run loop, made at its first call (it types the record store)
     stepper = BatchStepper(world) if batch else None
-    extra = () if tscratch is None else (tscratch,)
     if threads > 1:
         numba.set_num_threads(threads)
 
@@ -316,12 +300,8 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
     buf = RecordBuffer(total_steps // record_steps + 2, world.robots.xy.shape[0],
                        world.pucks.xy.shape[0])
     step = 0
-    beckers = wp.gripper_mode == MODE_BECKERS  # pushed pucks lie on the floor
-    n_clusters, n_held = world.record_into(buf, step)
-    finished = has_pucks and n_clusters == 1 and (n_held == 0 or beckers)
+    finished = gathered(n_pucks, *world.record_into(buf, step), wp.gripper_mode)
     rec_state = np.zeros(REC_SIZE, np.int64)
-    rec_state[REC_HAS_PUCKS] = has_pucks
-    rec_state[REC_BECKERS] = beckers
     goal_reached = False
     while not finished and step < total_steps:
         status = world.scratch.status
@@ -333,15 +313,14 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
             rec_state[REC_ROW] = row
             rec_state[REC_ROWS] = store.time_s.shape[0]
             rec_state[REC_STEP] = -1
-            rec_state[REC_STOP] = REC_STOP_NONE
             rec = world.recorder(store, rec_state)
             if loop is None:
                 loop = compiled_run(wp, world.robots, world.pucks, world.obst, world.pgrid,
-                                    world.rgrid, world.scratch, rec, tscratch)
+                                    world.rgrid, world.scratch, tscratch, rec)
             try:
                 done = loop(ctrl.decide, step, total_steps, record_steps, world.seed, wp,
                             world.robots, world.pucks, world.obst, world.pgrid, world.rgrid,
-                            world.scratch, memory, cparams, world.mask_ones, *extra, rec)
+                            world.scratch, memory, cparams, world.mask_ones, tscratch, rec)
                 raised = None
             except Exception as exc:  # noqa: BLE001 - raised inside the compiled decide
                 robot, at = int(status[4]), int(status[5])
@@ -354,8 +333,7 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
             buf.commit(int(rec_state[REC_ROW]) - row)
             recorded = int(rec_state[REC_STEP])
         else:
-            next_record = (step // record_steps + 1) * record_steps
-            chunk = min(next_record, total_steps) - step
+            chunk = steps_to_record(step, record_steps, total_steps)
             if stepper is not None:
                 done, raised = batch_advance(ctrl, stepper, step, chunk, memory, cparams)
             else:
@@ -387,16 +365,17 @@ def run(scenario: Scenario | None = None, controller: Any = "random_walk", seed:
             break
         if step == recorded:
             n_clusters, n_held = int(rec_state[REC_CLUSTERS]), int(rec_state[REC_HELD])
-            finished = has_pucks and n_clusters == 1 and (n_held == 0 or beckers)
         elif step % record_steps == 0 or step == total_steps:
             check_memory(ctrl.name, memory, step, wp.dt)
             n_clusters, n_held = world.record_into(buf, step)
-            finished = has_pucks and n_clusters == 1 and (n_held == 0 or beckers)
+        else:
+            continue
+        finished = gathered(n_pucks, n_clusters, n_held, wp.gripper_mode)
     forage = step * wp.dt if finished else math.nan
     return RunResult(
         scenario=scenario, controller=ctrl.name, controller_params=params._asdict(),
         seed=world.seed, n_steps=step, foraging_time_s=forage,
-        censored=has_pucks and not finished, goal_reached=goal_reached,
+        censored=n_pucks > 0 and not finished, goal_reached=goal_reached,
         goal_time_s=step * wp.dt if goal_reached else math.nan,
         path_length=world.robots.path_length.copy(),
         min_clearance=world.robots.min_clearance.copy(),

@@ -62,7 +62,7 @@ from swarm.kernels.inlining import inlined
 from swarm.kernels.kinematics import clip, kanayama_cs
 from swarm.kernels.recording import record_world
 from swarm.kernels.sense import sense_all, sense_all_threads
-from swarm.params import WorldParams
+from swarm.params import MODE_BECKERS, WorldParams
 from swarm.state import Obstacles, Pucks, Robots
 
 STAGES = ("sense", "decide", "track", "move", "grip")
@@ -428,19 +428,27 @@ REC_ROWS = 1       # rows in ``store``
 REC_STEP = 2       # the step of the last record the loop wrote (-1: none)
 REC_CLUSTERS = 3   # its cluster count
 REC_HELD = 4       # its pucks held
-REC_STOP = 5       # why the loop stopped before the limit (REC_STOP_*)
-REC_HAS_PUCKS = 6  # 1 if the world has pucks (a run can finish)
-REC_BECKERS = 7    # 1 for Beckers' gripper (a pushed puck lies on the floor)
-REC_SIZE = 8
-REC_STOP_NONE = 0      # the limit, a fault, a reached goal or a full puck-grid cell
-REC_STOP_FINISHED = 1  # the pucks form one cluster (and none is lifted)
-REC_STOP_FULL = 2      # a record is due and ``store`` is full: the caller records it
-REC_STOP_MEMORY = 3    # a record is due and the controller memory is not finite
+REC_SIZE = 5
+
+
+@njit(cache=True, _nrt=False)
+def gathered(n_pucks, n_clusters, n_held, gripper_mode):
+    """The end test of a run: its pucks form one cluster and none is lifted (a puck in
+    Beckers' scoop is pushed along the floor, so holding it does not count)."""
+    return n_pucks > 0 and n_clusters == 1 and (n_held == 0 or gripper_mode == MODE_BECKERS)
+
+
+@njit(cache=True, _nrt=False)
+def steps_to_record(step, record_steps, total_steps):
+    """Steps from ``step`` to the next record: the next multiple of ``record_steps``, or
+    the limit if that comes first."""
+    return min((step // record_steps + 1) * record_steps, total_steps) - step
 
 
 class Recorder(NamedTuple):
     """What the compiled run loop records into (``swarm.record.RecordStore`` rows) and the
-    labelling's buffers; ``state`` (REC_SIZE,) int64 carries rows and outcomes."""
+    labelling's buffers; ``state`` (REC_SIZE,) int64 carries the rows and the last
+    record's outcome."""
 
     store: Any               # swarm.record.RecordStore
     label_holder: np.ndarray  # (p,) holders the labelling sees
@@ -456,8 +464,10 @@ class Recorder(NamedTuple):
 @njit(cache=True, _nrt=False)
 def _record_due(step, total_steps, record_steps, wp, robots, pucks, pgrid, status, memory, rec):
     """After a chunk of the run loop: write the record due at ``step``, if any; whether
-    the loop goes on (not after a fault, a reached goal, a full puck-grid cell, the last
-    record, or a record it must leave to the caller)."""
+    the loop goes on. It stops after a fault, a reached goal, a full puck-grid cell, the
+    run's end (``gathered``), and before a record it leaves to the caller: one over
+    non-finite controller memory (the caller names robot and slot) or into a full
+    ``store``."""
     if status[0] != STATUS_OK:
         return False
     st = rec.state
@@ -465,10 +475,8 @@ def _record_due(step, total_steps, record_steps, wp, robots, pucks, pgrid, statu
         for i in range(memory.shape[0]):
             for j in range(memory.shape[1]):
                 if not math.isfinite(memory[i, j]):
-                    st[REC_STOP] = REC_STOP_MEMORY   # the caller names robot and slot
                     return False
         if st[REC_ROW] == st[REC_ROWS]:
-            st[REC_STOP] = REC_STOP_FULL
             return False
         n_clusters, n_held = record_world(
             rec.store, st[REC_ROW], step * wp.dt, robots.xy, robots.theta, robots.holding,
@@ -478,8 +486,7 @@ def _record_due(step, total_steps, record_steps, wp, robots, pucks, pgrid, statu
         st[REC_STEP] = step
         st[REC_CLUSTERS] = n_clusters
         st[REC_HELD] = n_held
-        if st[REC_HAS_PUCKS] != 0 and n_clusters == 1 and (n_held == 0 or st[REC_BECKERS] != 0):
-            st[REC_STOP] = REC_STOP_FINISHED
+        if gathered(pucks.xy.shape[0], n_clusters, n_held, wp.gripper_mode):
             return False
     return pgrid.shape[2] == 0
 
@@ -489,29 +496,21 @@ _advance_threads = njit(cache=True, _nrt=False)(_advance_threads_py)
 
 
 def _run_py(decide, step0, total_steps, record_steps, seed, wp, robots, pucks, obst, pgrid,
-            rgrid, scratch, memory, cparams, mask_ones, rec):
-    """``_advance_py`` record interval after record interval up to ``total_steps``, each
-    record written as it falls due (``_record_due``): one call for a whole run unless it
-    stops. Returns the steps done."""
+            rgrid, scratch, memory, cparams, mask_ones, tscratch, rec):
+    """``_advance_py`` (``_advance_threads_py`` with ``tscratch``; None: one thread) record
+    interval after record interval up to ``total_steps``, each record written as it
+    falls due (``_record_due``): one call for a whole run unless it stops. Returns the
+    steps done."""
     step = step0
     while step < total_steps:
-        chunk = min((step // record_steps + 1) * record_steps, total_steps) - step
-        step += _advance(decide, step, chunk, seed, wp, robots, pucks, obst, pgrid, rgrid,
-                         scratch, memory, cparams, mask_ones)
-        if not _record_due(step, total_steps, record_steps, wp, robots, pucks, pgrid,
-                           scratch.status, memory, rec):
-            break
-    return step - step0
-
-
-def _run_threads_py(decide, step0, total_steps, record_steps, seed, wp, robots, pucks, obst,
-                    pgrid, rgrid, scratch, memory, cparams, mask_ones, tscratch, rec):
-    """``_run_py`` over ``_advance_threads_py``."""
-    step = step0
-    while step < total_steps:
-        chunk = min((step // record_steps + 1) * record_steps, total_steps) - step
-        step += _advance_threads(decide, step, chunk, seed, wp, robots, pucks, obst, pgrid,
-                                 rgrid, scratch, memory, cparams, mask_ones, tscratch)
+        chunk = steps_to_record(step, record_steps, total_steps)
+        if tscratch is None:   # resolved when compiled: the argument's type is None
+            step += _advance(decide, step, chunk, seed, wp, robots, pucks, obst, pgrid,
+                             rgrid, scratch, memory, cparams, mask_ones)
+        else:
+            step += _advance_threads(decide, step, chunk, seed, wp, robots, pucks, obst,
+                                     pgrid, rgrid, scratch, memory, cparams, mask_ones,
+                                     tscratch)
         if not _record_due(step, total_steps, record_steps, wp, robots, pucks, pgrid,
                            scratch.status, memory, rec):
             break
@@ -635,21 +634,32 @@ def compiled_advance(wp, robots, pucks, obst, pgrid, rgrid, scratch,
     return fn
 
 
-def compiled_run(wp, robots, pucks, obst, pgrid, rgrid, scratch, rec: Recorder,
-                 tscratch: ThreadScratch | None = None) -> CompiledLoop:
-    """The machine-code run loop (``_run_py``; ``_run_threads_py`` with ``tscratch``) for
-    these argument types, called like them (compiled once, cached on disk)."""
+def compiled_run(wp, robots, pucks, obst, pgrid, rgrid, scratch, tscratch: ThreadScratch | None,
+                 rec: Recorder) -> CompiledLoop:
+    """The machine-code run loop (``_run_py``) for these argument types, called like it
+    (compiled once, cached on disk)."""
     key = ("run", _fingerprint((wp, robots, pucks, obst, pgrid, rgrid, scratch, tscratch, rec)))
     fn = _compiled.get(key)
     if fn is None:
         base = _loop_signature(wp, robots, pucks, obst, pgrid, rgrid, scratch).args
-        args = (base[0], types.int64, types.int64, types.int64) + base[3:]
-        py = _run_py
-        if tscratch is not None:
-            args += (numba.typeof(tscratch),)
-            py = _run_threads_py
-        sig = types.int64(*args, numba.typeof(rec))
-        fn = _compiled[key] = CompiledLoop(njit(sig, cache=True, _nrt=False)(py), sig)
+        sig = types.int64(base[0], types.int64, types.int64, types.int64, *base[3:],
+                          numba.typeof(tscratch), numba.typeof(rec))
+        fn = _compiled[key] = CompiledLoop(njit(sig, cache=True, _nrt=False)(_run_py), sig)
+    return fn
+
+
+_ENTRIES: dict = {}
+
+
+def entry_point(dispatcher: Any, args: tuple) -> Any:
+    """The compiled overload of ``dispatcher`` for ``args``' types, to call directly (no
+    per-call type resolution); compiled or loaded from the cache on first use, then
+    looked up by the arguments' fingerprint (typing the structs costs about a
+    millisecond)."""
+    key = (dispatcher, _fingerprint(args))
+    fn = _ENTRIES.get(key)
+    if fn is None:
+        fn = _ENTRIES[key] = dispatcher.compile(tuple(numba.typeof(a) for a in args))
     return fn
 
 

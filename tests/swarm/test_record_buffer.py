@@ -30,8 +30,9 @@ def _append(buf: RecordBuffer, row: dict) -> None:
 
 def test_the_store_holds_the_fields_of_a_record():
     assert record.RecordStore._fields == tuple(f.name for f in fields(record.Records))
-    assert record.record_bytes(3, 4) == sum(
-        a[0].nbytes for a in record.make_record_store(1, 3, 4))
+    # 4 scalars of 8 bytes; per robot x, y, theta, holding (8 bytes each); per puck
+    # x, y (8 bytes each) and level, holder, label (4 bytes each)
+    assert record.record_bytes(3, 4) == 4 * 8 + 3 * 4 * 8 + 4 * (2 * 8 + 3 * 4) == 240
 
 
 @pytest.mark.parametrize("reserve", [1 << 30, 1, 500])
