@@ -242,7 +242,7 @@ def move_all(wp, robots, obst, rgrid, cand, events, status, fresh):
     items = rgrid.items
     nx = rgrid.shape[0]
     ny = rgrid.shape[1]
-    cell = rgrid.cell[0]
+    cell = rgrid.cell
     for i in range(xy.shape[0]):
         x = xy[i, 0]
         y = xy[i, 1]
@@ -308,9 +308,11 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
     n = robots.xy.shape[0]
     done = 0
     per = int(wp.control_steps)
+    phase = step0 % per      # steps into the control period and the period's index,
+    period = step0 // per    # counted on instead of divided out at every step
     for s in range(n_steps):
         step = step0 + s
-        tick = step % per == 0
+        tick = phase == 0
         build_robot_grid(robots, rgrid, mask_ones)
         if tick:
             sense_all(step, wp, scratch.sector_geom, scratch.sector_edges,
@@ -323,7 +325,7 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
                 cmd[i, CMD_SENSE] = wp.sense_mask   # every declared sense, unless cleared
                 status[4] = i
                 status[5] = step
-                decide(obs[i], memory[i], cparams, seed, i, step // per, cmd[i])
+                decide(obs[i], memory[i], cparams, seed, i, period, cmd[i])
                 f = check_command(cmd[i], wp.v_max, wp.omega_max)
                 if f != 0:
                     status[0] = STATUS_FAULT
@@ -336,6 +338,10 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
         grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
                  scratch.settle, tick)
         done += 1
+        phase += 1
+        if phase == per:
+            phase = 0
+            period += 1
         if status[0] != STATUS_OK or pgrid.shape[2] != 0:
             return done  # a fault, a reached goal, or a full grid cell to be grown
     return done
@@ -392,9 +398,11 @@ def _advance_threads_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, p
     n = robots.xy.shape[0]
     done = 0
     per = int(wp.control_steps)
+    phase = step0 % per      # steps into the control period and the period's index,
+    period = step0 // per    # counted on instead of divided out at every step
     for s in range(n_steps):
         step = step0 + s
-        tick = step % per == 0
+        tick = phase == 0
         build_robot_grid(robots, rgrid, mask_ones)
         if tick:
             sense_all_threads(step, wp, scratch.sector_geom, scratch.sector_edges,
@@ -403,7 +411,7 @@ def _advance_threads_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, p
                               tscratch.conc_spans, tscratch.conc_sums, cmd)
             status[4] = -1
             status[5] = step
-            decide_all_threads(decide, step // per, seed, wp, obs, memory, cparams, cmd,
+            decide_all_threads(decide, period, seed, wp, obs, memory, cparams, cmd,
                                faults)
             for i in range(n):
                 if faults[i] != 0:
@@ -417,6 +425,10 @@ def _advance_threads_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, p
         grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
                  scratch.settle, tick)
         done += 1
+        phase += 1
+        if phase == per:
+            phase = 0
+            period += 1
         if status[0] != STATUS_OK or pgrid.shape[2] != 0:
             return done
     return done

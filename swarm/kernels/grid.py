@@ -34,7 +34,7 @@ class PuckGrid(NamedTuple):
     extra: np.ndarray    # (n_pucks,) int32, floor pucks whose cell was full (first shape[4])
     shape: np.ndarray    # (5,) int64: nx, ny, overflow flag (0/1), changes made so far,
     #                      extra pucks
-    cell: np.ndarray     # (1,) float64, cell side (m)
+    cell: np.ndarray     # (2,) float64, cell side (m) and its reciprocal
     row_prefix: np.ndarray  # (ny, nx + 1) int32, pucks in cells 0..j-1 of each row
     # the gridded pucks' positions in cell order (row by row), for scans of whole runs of
     # cells (the grid concentration method); empty when no controller needs them
@@ -52,7 +52,7 @@ class CsrGrid(NamedTuple):
     cell_of: np.ndarray  # (n,) int32
     fill: np.ndarray     # (n_cells,) int32, scratch cursor of the counting sort
     shape: np.ndarray    # (2,) int64: nx, ny
-    cell: np.ndarray     # (1,) float64
+    cell: np.ndarray     # (2,) float64, cell side (m) and its reciprocal
 
 
 def grid_shape(width: float, height: float, cell: float, n_items: int | None = None
@@ -80,7 +80,7 @@ def make_puck_grid(width: float, height: float, min_cell: float, n_pucks: int,
     return PuckGrid(np.zeros(nx * ny, np.int32), np.full((nx * ny, capacity), -1, np.int32),
                     np.full(n_pucks, -1, np.int32), np.full(n_pucks, -1, np.int32),
                     np.array([nx, ny, 0, 0, 0], np.int64),
-                    np.array([cell]), np.zeros((ny, nx + 1), np.int32),
+                    np.array([cell, 1.0 / cell]), np.zeros((ny, nx + 1), np.int32),
                     np.zeros((n_pucks if keep_sorted else 0, 2)), np.zeros(ny + 1, np.int64),
                     np.array([-1], np.int64),
                     np.zeros((n_pucks + 1 if keep_sorted else 0, 2), np.int64))
@@ -91,7 +91,7 @@ def make_csr_grid(width: float, height: float, min_cell: float, n: int) -> CsrGr
     cell = max(width / nx, height / ny)
     return CsrGrid(np.zeros(nx * ny + 1, np.int32), np.zeros(n, np.int32),
                    np.zeros(n, np.int32), np.zeros(nx * ny, np.int32),
-                   np.array([nx, ny], np.int64), np.array([cell]))
+                   np.array([nx, ny], np.int64), np.array([cell, 1.0 / cell]))
 
 
 @njit(cache=True, _nrt=False)
@@ -110,12 +110,28 @@ def cell_coords(x, y, cell, nx, ny):
     return cx, cy
 
 
+#: cells of slack on each side of a query's box: more than the rounding of a product by the
+#: reciprocal cell side can move a bound (a few ulps, < 1e-9 cells below 10**6 cells)
+RANGE_SLACK = 1e-9
+
+
 @njit(cache=True, _nrt=False)
 def cell_range(x, y, reach, cell, nx, ny):
-    """Inclusive cell box (cx0, cx1, cy0, cy1) covering the disc (x, y, reach)."""
-    cx0, cy0 = cell_coords(x - reach, y - reach, cell, nx, ny)
-    cx1, cy1 = cell_coords(x + reach, y + reach, cell, nx, ny)
-    return cx0, cx1, cy0, cy1
+    """Inclusive cell box (cx0, cx1, cy0, cy1) covering the disc (x, y, reach).
+
+    ``cell`` is the grid's (side, 1 / side). The bounds are products by the reciprocal
+    (a division costs several times a product, and a step makes a few queries per
+    robot), widened by ``RANGE_SLACK``: the box holds every cell that ``cell_coords``
+    would give a point of the disc, and at most a cell more on a side, whose points
+    the caller's exact test rejects like those of the disc's other cells.
+    """
+    inv = cell[1]
+    cx0 = int((x - reach) * inv - RANGE_SLACK)
+    cy0 = int((y - reach) * inv - RANGE_SLACK)
+    cx1 = int((x + reach) * inv + RANGE_SLACK)
+    cy1 = int((y + reach) * inv + RANGE_SLACK)
+    return (min(max(cx0, 0), nx - 1), min(max(cx1, 0), nx - 1),
+            min(max(cy0, 0), ny - 1), min(max(cy1, 0), ny - 1))
 
 
 # ---- fixed-capacity puck grid ------------------------------------------------
@@ -223,7 +239,7 @@ def pucks_around(x, y, reach, g_extra, g_counts, g_items, g_shape, g_cell, out):
     """
     n = 0
     nx = g_shape[0]
-    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, g_cell[0], nx, g_shape[1])
+    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, g_cell, nx, g_shape[1])
     for cy in range(cy0, cy1 + 1):
         for cx in range(cx0, cx1 + 1):
             cc = cy * nx + cx

@@ -167,7 +167,7 @@ def ir_bits(i, x, y, c, s, sector_geom, ws, reach, radius, width, height, circle
                 out[row, OBS_IR + k] = 1.0
     nx = r_shape[0]
     lim = reach + radius
-    cx0, cx1, cy0, cy1 = cell_range(x, y, lim, r_cell[0], nx, r_shape[1])
+    cx0, cx1, cy0, cy1 = cell_range(x, y, lim, r_cell, nx, r_shape[1])
     for cy in range(cy0, cy1 + 1):
         for cx in range(cx0, cx1 + 1):
             cell = cy * nx + cx

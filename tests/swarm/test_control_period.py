@@ -89,6 +89,24 @@ def test_decide_runs_once_per_period_and_counts_periods():
     assert np.allclose(times, np.arange(30) * 0.1)
 
 
+def test_periods_are_counted_across_calls_that_end_mid_period():
+    # records every 7 steps of 25 ms: the loop is entered mid-period and must go on
+    # counting the period's steps where it stopped
+    def run(ctrl, record_s):
+        data = {**ONE_ROBOT, "time": {**ONE_ROBOT["time"], "dt": 0.025, "control_period_s": 0.1,
+                                      "record_every_s": record_s}}
+        return swarm.run(build_scenario(data), ctrl, seed=2)
+
+    ctrl = _Log()
+    run(ctrl, 0.175)
+    steps, _, times = zip(*ctrl.seen, strict=True)
+    assert list(steps) == list(range(30))
+    assert np.allclose(times, np.arange(30) * 0.1)
+    odd, even = run("random_walk", 0.175).records, run("random_walk", 0.5).records
+    assert np.array_equal(odd.robot_xy[-1], even.robot_xy[-1])
+    assert np.array_equal(odd.robot_theta[-1], even.robot_theta[-1])
+
+
 def test_heading_tracking_is_the_same_at_any_integration_step():
     # the tracking law runs once per period and moves are exact arcs, so a free robot's
     # trajectory does not depend on dt (it would if the law ran at every step: k_x dt = 1)

@@ -5,6 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarm.kernels.grid import (
+    cell_range,
     make_puck_grid,
     puck_grid_build,
     puck_grid_insert,
@@ -89,3 +90,29 @@ def test_every_floor_puck_within_reach_is_a_candidate_once(points, capacity, mov
     inside = {q for q in range(p) if holder[q] < 0
               and np.hypot(xy[q, 0] - x, xy[q, 1] - y) <= reach}
     assert inside <= set(found)
+
+
+def _box_by_division(x, y, reach, cell, nx, ny):
+    """The cells of the disc's box as a point's own cell is found (``int(v / cell)``, clamped)."""
+    def one(v, n):
+        return min(max(int(v / cell), 0), n - 1)
+    return one(x - reach, nx), one(x + reach, nx), one(y - reach, ny), one(y + reach, ny)
+
+
+@given(st.integers(0, 40), st.integers(0, 40), st.integers(-3, 3), st.integers(-3, 3),
+       st.floats(0.0, 0.5), st.sampled_from([0.1, 0.07, 1 / 3, 0.0625, 1.5]))
+@settings(max_examples=400, deadline=None)
+def test_a_query_box_holds_every_cell_of_its_disc_and_at_most_one_more_per_side(kx, ky, ux, uy,
+                                                                                 reach, cell):
+    # the box's bounds land on cell boundaries (kx cells, give or take a few ulps), where
+    # the reciprocal's product and the quotient can round to different sides
+    nx = ny = 30
+    x = np.nextafter(kx * cell + reach, np.inf if ux > 0 else -np.inf) if ux else kx * cell + reach
+    y = ky * cell - reach + uy * np.spacing(max(ky * cell, 1e-300))
+    grid_cell = np.array([cell, 1.0 / cell])
+    got = cell_range(x, y, reach, grid_cell, nx, ny)
+    want = _box_by_division(x, y, reach, cell, nx, ny)
+    assert got[0] <= want[0] and got[1] >= want[1] and got[2] <= want[2] and got[3] >= want[3]
+    assert got[0] >= want[0] - 1 and got[1] <= want[1] + 1
+    assert got[2] >= want[2] - 1 and got[3] <= want[3] + 1
+    assert all(0 <= got[k] < n for k, n in ((0, nx), (1, nx), (2, ny), (3, ny)))
