@@ -258,8 +258,83 @@ def _resolve_run(cy, cx0, cx1, x, y, c, s, edges, lookup, tiled, sorted_xy, sort
 
 
 @njit(cache=True, _nrt=False)
+def _list_run(cy, cx0, cx1, sorted_base, row_prefix, listed, n_listed):
+    """Append the cell-ordered indices of the pucks of cells cx0..cx1 of row cy to
+    ``listed``; returns the new length."""
+    base = sorted_base[cy]
+    for q in range(base + row_prefix[cy, cx0], base + row_prefix[cy, cx1 + 1]):
+        listed[n_listed] = q
+        n_listed += 1
+    return n_listed
+
+
+@njit(cache=True, _nrt=False)
+def _count_listed(x, y, c, s, edges, lookup, sorted_xy, listed, n_listed, sums, out, row):
+    """Add the pucks ``listed[:n_listed]`` (indices into the cell-ordered positions) to
+    their sectors, for five sectors that tile the front: ``puck_sector``'s arithmetic
+    in one branch-free loop over every puck a reading resolves one by one (a loop per
+    run of cells paid its set-up for one to three pucks). The accumulators are
+    integers, so the order of the pucks does not matter."""
+    e1x, e1y = edges[1, 0], edges[1, 1]
+    e2x, e2y = edges[2, 0], edges[2, 1]
+    e3x, e3y = edges[3, 0], edges[3, 1]
+    e4x, e4y = edges[4, 0], edges[4, 1]
+    n0 = n1 = n2 = n3 = n4 = 0   # pucks that passed m = 0..4 inner edges: sector lookup[m + 1]
+    x0 = x1 = x2 = x3 = x4 = 0
+    y0 = y1 = y2 = y3 = y4 = 0
+    for a in range(n_listed):
+        q = listed[a]
+        px = sorted_xy[q, 0]
+        py = sorted_xy[q, 1]
+        dx = px - x
+        dy = py - y
+        fx = c * dx + s * dy
+        fy = -s * dx + c * dy
+        ok = np.int64((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
+        m = np.int64(e1x * fy - e1y * fx > 0.0) + np.int64(e2x * fy - e2y * fx > 0.0) \
+            + np.int64(e3x * fy - e3y * fx > 0.0) + np.int64(e4x * fy - e4y * fx > 0.0)
+        b0 = ok & np.int64(m == 0)
+        b1 = ok & np.int64(m == 1)
+        b2 = ok & np.int64(m == 2)
+        b3 = ok & np.int64(m == 3)
+        b4 = ok & np.int64(m == 4)
+        qx = fixed(px)
+        qy = fixed(py)
+        n0 += b0
+        n1 += b1
+        n2 += b2
+        n3 += b3
+        n4 += b4
+        x0 += b0 * qx
+        x1 += b1 * qx
+        x2 += b2 * qx
+        x3 += b3 * qx
+        x4 += b4 * qx
+        y0 += b0 * qy
+        y1 += b1 * qy
+        y2 += b2 * qy
+        y3 += b3 * qy
+        y4 += b4 * qy
+    out[row, OBS_CONC + lookup[1]] += n0
+    out[row, OBS_CONC + lookup[2]] += n1
+    out[row, OBS_CONC + lookup[3]] += n2
+    out[row, OBS_CONC + lookup[4]] += n3
+    out[row, OBS_CONC + lookup[5]] += n4
+    sums[lookup[1], 0] += x0
+    sums[lookup[2], 0] += x1
+    sums[lookup[3], 0] += x2
+    sums[lookup[4], 0] += x3
+    sums[lookup[5], 0] += x4
+    sums[lookup[1], 1] += y0
+    sums[lookup[2], 1] += y1
+    sums[lookup[3], 1] += y2
+    sums[lookup[4], 1] += y3
+    sums[lookup[5], 1] += y4
+
+
+@njit(cache=True, _nrt=False)
 def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_prefix, sorted_xy,
-                              sorted_base, sorted_cum, dirs, spans, sums, out, row):
+                              sorted_base, sorted_cum, dirs, spans, listed, sums, out, row):
     """Exact counts per sector from the puck grid (see the module docstring).
 
     Row by row: in a band of cells above (below) the robot, only the boundary
@@ -270,9 +345,12 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_pr
     sums ``sorted_cum``). The robot's own row is resolved puck by puck. Each
     crossed cell is visited once, for all sectors together.
 
-    dirs (B, 3) float64, spans (B, 2) int64 and sums (5, 2) int64 are scratch
-    buffers (B sector edges). The grid must hold every floor puck (no overflow)
-    and its cell-ordered positions must be fresh (``grid.puck_grid_sort``).
+    dirs (B, 3) float64, spans (B, 2) int64, listed (n_pucks,) int32 and sums (5, 2)
+    int64 are scratch buffers (B sector edges). With five sectors that tile the front
+    (the usual case) the cells to resolve are only listed on the way, and their pucks
+    counted together at the end (``_count_listed``). The grid must hold every floor
+    puck (no overflow) and its cell-ordered positions must be fresh
+    (``grid.puck_grid_sort``).
     """
     nx = g_shape[0]
     ny = g_shape[1]
@@ -294,13 +372,17 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_pr
     for k in range(N_SECTORS):
         out[row, OBS_CONC + k] = 0.0
     clear_sums(sums)
+    n_listed = 0
     last = nx - 1
     for cy in range(ny):
         y0 = cy * h
         y1 = y0 + h
         if y0 - APEX_PAD <= y <= y1 + APEX_PAD:
-            _resolve_run(cy, 0, last, x, y, c, s, edges, lookup, tiled, sorted_xy, sorted_base,
-                         row_prefix, sums, out, row)
+            if tiled:
+                n_listed = _list_run(cy, 0, last, sorted_base, row_prefix, listed, n_listed)
+            else:
+                _resolve_run(cy, 0, last, x, y, c, s, edges, lookup, tiled, sorted_xy,
+                             sorted_base, row_prefix, sums, out, row)
             continue
         upper = y0 > y
         n_spans = 0
@@ -342,7 +424,13 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_pr
                     sums[k, 0] += sorted_cum[q1, 0] - sorted_cum[q0, 0]
                     sums[k, 1] += sorted_cum[q1, 1] - sorted_cum[q0, 1]
             if b >= pos:
-                _resolve_run(cy, max(a, pos), b, x, y, c, s, edges, lookup, tiled, sorted_xy,
-                             sorted_base, row_prefix, sums, out, row)
+                if tiled:
+                    n_listed = _list_run(cy, max(a, pos), b, sorted_base, row_prefix, listed,
+                                         n_listed)
+                else:
+                    _resolve_run(cy, max(a, pos), b, x, y, c, s, edges, lookup, tiled,
+                                 sorted_xy, sorted_base, row_prefix, sums, out, row)
                 pos = b + 1
+    if tiled:
+        _count_listed(x, y, c, s, edges, lookup, sorted_xy, listed, n_listed, sums, out, row)
     write_bearings(x, y, c, s, sums, out, row)

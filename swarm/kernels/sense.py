@@ -384,8 +384,8 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
                            pgrid.sorted_cum)
             concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell,
                                       pgrid.row_prefix, pgrid.sorted_xy, pgrid.sorted_base,
-                                      pgrid.sorted_cum, conc_dirs, conc_spans, conc_sums,
-                                      obs, i)
+                                      pgrid.sorted_cum, conc_dirs, conc_spans, near,
+                                      conc_sums, obs, i)
         else:
             concentration_counts(x, y, c, s, edges, lookup, puck_xy, holder,
                                  wp.conc_range * wp.conc_range, conc_sums, obs, i)

@@ -8,8 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import swarm
-from swarm.controller import OBS_CONC
+from swarm.controller import OBS_CONC, OBS_CONC_BEARING, OBS_CONC_DISTANCE
 from swarm.run import World
+
+
+def detectors(obs):
+    """The counts, centroid bearings and centroid distances of every robot's sectors."""
+    return np.concatenate([obs[:, k:k + 5] for k in (OBS_CONC, OBS_CONC_BEARING,
+                                                      OBS_CONC_DISTANCE)], axis=1)
 
 
 def worlds_pair(n_robots, n_pucks, side, seed, capacity=16):
@@ -29,9 +35,7 @@ def worlds_pair(n_robots, n_pucks, side, seed, capacity=16):
 def test_grid_counts_equal_brute_force_on_random_layouts(n_robots, n_pucks, side, seed):
     n_pucks = min(n_pucks, int(side * side * 400))  # what fits without overlap
     brute, grid = worlds_pair(n_robots, n_pucks, side, seed)
-    a = brute.sense()[:, OBS_CONC:OBS_CONC + 5]
-    b = grid.sense()[:, OBS_CONC:OBS_CONC + 5]
-    assert np.array_equal(a, b)
+    assert np.array_equal(detectors(brute.sense()), detectors(grid.sense()))
 
 
 @pytest.mark.parametrize("theta", [0.0, math.pi / 2, -math.pi / 2, math.pi, math.pi / 4,
@@ -56,7 +60,7 @@ def test_edge_aligned_headings_and_pucks_on_edge_lines(theta):
     s = swarm.scenario.build_scenario(data)
     a = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=1000000"]), 1).sense()
     b = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=0"]), 1).sense()
-    assert np.array_equal(a[:, OBS_CONC:OBS_CONC + 5], b[:, OBS_CONC:OBS_CONC + 5])
+    assert np.array_equal(detectors(a), detectors(b))
 
 
 @pytest.mark.parametrize("name", ["concentration", "immune_amygdala_advisor"])
