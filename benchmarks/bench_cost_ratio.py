@@ -5,14 +5,19 @@
 The two named points of ``bench_scale`` (10 robots and 490 pucks; 10,000 robots and
 100,000 pucks, canonical density) measured for each built-in controller with
 ``bench_scale.measure_point`` (a built world stepped a fixed number of steps after
-warm-up steps, CPU time, median of the repeats); the ratio of the large point's CPU ns
-per robot-step to the small one's. Target: <= 2x for every controller.
+warm-up steps, CPU time). The two points alternate, one repeat each (seeds 1, 2, ...),
+so that each pair of repeats sees the machine in the same state: on a shared machine
+whose speed drifts over minutes, the small point measured first and the large one
+minutes later gave ratios off by up to 2x. The ratio is the median of the pairs'
+ratios of the large point's CPU ns per robot-step to the small one's. Target: <= 2x for
+every controller.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
 from pathlib import Path
 
@@ -49,13 +54,25 @@ def main(argv: list[str] | None = None) -> dict:
                     "target": TARGET, "controllers": {}}
     for name in args.controllers.split(","):
         warm_up(name)
-        a = measure_point(small, name, 2_000_000, args.max_s, 200, args.repeats)
-        b = measure_point(large, name, 2_000_000, args.max_s, 20, args.repeats)
-        ratio = b["ns_per_robot_step_cpu"] / a["ns_per_robot_step_cpu"]
-        report["controllers"][name] = {"small": a, "large": b, "ratio_cpu": ratio,
-                                       "met": ratio <= TARGET}
-        print(f"{name}: {a['ns_per_robot_step_cpu']:.0f} -> {b['ns_per_robot_step_cpu']:.0f} "
-              f"ns per robot-step: {ratio:.2f}x", flush=True)
+        runs: dict[str, list] = {"small": [], "large": []}
+        for r in range(args.repeats):   # alternating: each pair sees the same machine
+            runs["small"].append(measure_point(small, name, 2_000_000, args.max_s, 200, 1,
+                                               first_seed=1 + r))
+            runs["large"].append(measure_point(large, name, 2_000_000, args.max_s, 20, 1,
+                                               first_seed=1 + r))
+        ratios = [b["ns_per_robot_step_cpu"] / a["ns_per_robot_step_cpu"]
+                  for a, b in zip(runs["small"], runs["large"], strict=True)]
+        ratio = statistics.median(ratios)
+        entry: dict = {"ratio_cpu": ratio, "pair_ratios_cpu": ratios, "met": ratio <= TARGET}
+        for point, rs in runs.items():
+            ns = [x["ns_per_robot_step_cpu"] for x in rs]
+            entry[point] = {"robots": rs[0]["robots"], "pucks": rs[0]["pucks"],
+                            "ns_per_robot_step_cpu": statistics.median(ns),
+                            "all_ns_per_robot_step_cpu": ns, "repeats": rs}
+        report["controllers"][name] = entry
+        print(f"{name}: {entry['small']['ns_per_robot_step_cpu']:.0f} -> "
+              f"{entry['large']['ns_per_robot_step_cpu']:.0f} ns per robot-step; pairs "
+              + ", ".join(f"{x:.2f}" for x in ratios) + f": {ratio:.2f}x", flush=True)
     report["load_average_end"] = load_average()
     args.out.write_text(json.dumps(report, indent=2) + "\n")
     return report

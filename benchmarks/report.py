@@ -81,21 +81,29 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
         out += ["## Cost per robot-step at scale, every built-in controller "
                 "(`bench_cost_ratio.json`)", "",
                 f"CPU ns per robot-step at (10 robots, 490 pucks) and (10,000 robots, 100,000 "
-                f"pucks), median of repeats (load average {cost['load_average_start'][0]:.1f} "
-                f"to {cost['load_average_end'][0]:.1f}); target <= {cost['target']:g}x:", "",
+                f"pucks), median of repeats; the ratio is the median over pairs of repeats "
+                f"made one after the other where the JSON has them (load average "
+                f"{cost['load_average_start'][0]:.1f} to {cost['load_average_end'][0]:.1f}); "
+                f"target <= {cost['target']:g}x:", "",
                 "| controller | (10, 490) | (10,000, 100,000) | ratio | met? | fastest repeats "
                 "(small, large, ratio) |", "|---|---:|---:|---:|---|---|"]
+
+        def each(r: dict) -> list[float]:   # CPU ns per robot-step of every repeat
+            if "all_ns_per_robot_step_cpu" in r:
+                return r["all_ns_per_robot_step_cpu"]
+            return [1e9 * c / r["robot_steps"] for c in r["all_cpu_s"]]
+
         for name, r in cost["controllers"].items():
-            fast = [1e9 * min(r[k]["all_cpu_s"]) / r[k]["robot_steps"] for k in ("small", "large")]
+            fast = [min(each(r[k])) for k in ("small", "large")]
             out.append(f"| {name} | {r['small']['ns_per_robot_step_cpu']:,.0f} | "
                        f"{r['large']['ns_per_robot_step_cpu']:,.0f} | {r['ratio_cpu']:.2f}x | "
                        f"{'yes' if r['met'] else 'no'} | {fast[0]:,.0f}, {fast[1]:,.0f}, "
                        f"{fast[1] / fast[0]:.2f}x |")
-        spread = max(max(r["large"]["all_cpu_s"]) / min(r["large"]["all_cpu_s"])
+        spread = max(max(each(r["large"])) / min(each(r["large"]))
                      for r in cost["controllers"].values())
-        out += ["", f"The repeats of the large point differ by up to {spread:.1f}x (the CPU "
-                "seconds of each repeat are in the JSON); the fastest repeats show the "
-                "engine with the least interference.", ""]
+        out += ["", f"The repeats of the large point differ by up to {spread:.1f}x (every "
+                "repeat is in the JSON); the fastest repeats show the engine with the least "
+                "interference.", ""]
     for title, name, data in (("the speed work", "bench_ab.json", ab),
                               ("the gripper and steering revision (from commit acac092)",
                                "bench_ab_physics.json", ab_physics)):
