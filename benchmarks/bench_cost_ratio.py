@@ -3,14 +3,14 @@
     python benchmarks/bench_cost_ratio.py --out benchmarks/bench_cost_ratio.json
 
 The two named points of ``bench_scale`` (10 robots and 490 pucks; 10,000 robots and
-100,000 pucks, canonical density) measured for each built-in controller with
-``bench_scale.measure_point`` (a built world stepped a fixed number of steps after
-warm-up steps, CPU time). The two points alternate, one repeat each (seeds 1, 2, ...),
-so that each pair of repeats sees the machine in the same state: on a shared machine
-whose speed drifts over minutes, the small point measured first and the large one
-minutes later gave ratios off by up to 2x. The ratio is the median of the pairs'
-ratios of the large point's CPU ns per robot-step to the small one's. Target: <= 2x for
-every controller.
+100,000 pucks, canonical density), for each built-in controller: both worlds are built,
+stepped ``WARMUP_STEPS`` untimed, then stepped on in alternating chunks of the same
+robot-steps (one steering period of the large world, 30 steps of 10,000 robots, against
+30,000 steps of 10 robots), CPU time of each chunk (``bench_scale.WorldDriver``). On a
+shared machine whose speed drifts over minutes, the two points measured one after the
+other gave ratios off by up to 2x; alternating chunks of a second or so see the machine
+in the same state. The ratio is the median over rounds of the large chunk's CPU ns per
+robot-step over the small one's. Target: <= 2x for every controller.
 """
 
 from __future__ import annotations
@@ -25,26 +25,30 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+import swarm  # noqa: E402
 from benchmarks.bench_scale import (  # noqa: E402
     NAMED_LARGE,
     NAMED_SMALL,
+    WARMUP_STEPS,
+    WorldDriver,
     load_average,
     machine,
-    measure_point,
+    resolve,
     scale_scenario,
     warm_up,
 )
+from swarm.run import senses_of  # noqa: E402
 
 CONTROLLERS = ("random_walk", "concentration", "immune", "immune_amygdala",
                "immune_amygdala_advisor")
 TARGET = 2.0
+CHUNK_ROBOT_STEPS = 300_000   # per point and round: 30 steps of 10,000 robots
 
 
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path("benchmarks/bench_cost_ratio.json"))
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--max-s", type=float, default=3.0, help="CPU seconds cap per repeat")
+    ap.add_argument("--rounds", type=int, default=7, help="alternating chunks per point")
     ap.add_argument("--controllers", default=",".join(CONTROLLERS))
     args = ap.parse_args(argv)
     n, p, rows, cols = NAMED_SMALL
@@ -54,24 +58,30 @@ def main(argv: list[str] | None = None) -> dict:
                     "target": TARGET, "controllers": {}}
     for name in args.controllers.split(","):
         warm_up(name)
-        runs: dict[str, list] = {"small": [], "large": []}
-        for r in range(args.repeats):   # alternating: each pair sees the same machine
-            runs["small"].append(measure_point(small, name, 2_000_000, args.max_s, 200, 1,
-                                               first_seed=1 + r))
-            runs["large"].append(measure_point(large, name, 2_000_000, args.max_s, 20, 1,
-                                               first_seed=1 + r))
-        ratios = [b["ns_per_robot_step_cpu"] / a["ns_per_robot_step_cpu"]
-                  for a, b in zip(runs["small"], runs["large"], strict=True)]
+        ctrl, params = resolve(name)
+        points = {}
+        for point, scenario in (("small", small), ("large", large)):
+            world = swarm.World(scenario, 1, senses_of(ctrl))
+            driver = WorldDriver(world, ctrl, params)
+            driver.run(WARMUP_STEPS)
+            n = scenario.robots.count
+            points[point] = (driver, n, CHUNK_ROBOT_STEPS // n, int(world.pucks.xy.shape[0]))
+        ns: dict[str, list] = {"small": [], "large": []}
+        for _ in range(args.rounds):   # alternating: each round sees the same machine
+            for point in ("large", "small"):
+                driver, n, k, _ = points[point]
+                cpu, _, _ = driver.run(k)
+                ns[point].append(1e9 * cpu / (n * k))
+        ratios = [b / a for a, b in zip(ns["small"], ns["large"], strict=True)]
         ratio = statistics.median(ratios)
-        entry: dict = {"ratio_cpu": ratio, "pair_ratios_cpu": ratios, "met": ratio <= TARGET}
-        for point, rs in runs.items():
-            ns = [x["ns_per_robot_step_cpu"] for x in rs]
-            entry[point] = {"robots": rs[0]["robots"], "pucks": rs[0]["pucks"],
-                            "ns_per_robot_step_cpu": statistics.median(ns),
-                            "all_ns_per_robot_step_cpu": ns, "repeats": rs}
+        entry: dict = {"ratio_cpu": ratio, "round_ratios_cpu": ratios, "met": ratio <= TARGET}
+        for point, (_, n, k, p) in points.items():
+            entry[point] = {"robots": n, "pucks": p, "steps_per_round": k,
+                            "ns_per_robot_step_cpu": statistics.median(ns[point]),
+                            "all_ns_per_robot_step_cpu": ns[point]}
         report["controllers"][name] = entry
         print(f"{name}: {entry['small']['ns_per_robot_step_cpu']:.0f} -> "
-              f"{entry['large']['ns_per_robot_step_cpu']:.0f} ns per robot-step; pairs "
+              f"{entry['large']['ns_per_robot_step_cpu']:.0f} ns per robot-step; rounds "
               + ", ".join(f"{x:.2f}" for x in ratios) + f": {ratio:.2f}x", flush=True)
     report["load_average_end"] = load_average()
     args.out.write_text(json.dumps(report, indent=2) + "\n")

@@ -140,47 +140,61 @@ def resolve(name: str) -> Any:
     return ctrl, ctrl.make_params()
 
 
+class WorldDriver:
+    """A built world stepped on from call to call (``run(n)``: cpu s, wall s and
+    overflowed-grid rebuilds of the next n steps), driven like ``swarm.run`` (chunks of
+    one default record interval, the puck grid rebuilt between chunks on overflow) but
+    without recording."""
+
+    def __init__(self, world: swarm.World, ctrl: Any, params: Any) -> None:
+        n = world.robots.xy.shape[0]
+        self.world, self.ctrl = world, ctrl
+        self.memory = np.ascontiguousarray(ctrl.init_memory(params, n), dtype=np.float64)
+        self.cparams = params_to_array(params)
+        self.loop = compiled_advance(world.wp, world.robots, world.pucks, world.obst,
+                                     world.pgrid, world.rgrid, world.scratch) \
+            if ctrl.compiled else None
+        # swarm.run rebuilds an overflowed puck grid between record intervals; keep that
+        # cadence (the default 60 s) even though this driver records nothing
+        self.chunk = steps_per(REBUILD_EVERY_S, world.wp.dt)
+        self.step = 0
+
+    def run(self, n_steps: int) -> tuple[float, float, int]:
+        world, ctrl = self.world, self.ctrl
+        status = world.scratch.status
+        rebuilds = 0
+        end = self.step + n_steps
+        c0, w0 = time.thread_time(), time.perf_counter()
+        while self.step < end:
+            k = min(self.chunk - self.step % self.chunk, end - self.step)
+            args = (self.step, k, world.seed, world.wp, world.robots, world.pucks, world.obst,
+                    world.pgrid, world.rgrid, world.scratch, self.memory, self.cparams,
+                    world.mask_ones)
+            done = self.loop(ctrl.decide, *args) if self.loop is not None else \
+                python_advance(ctrl.decide, *args)[0]
+            self.step += done
+            if status[0] == STATUS_FAULT:
+                raise RuntimeError(f"controller {ctrl.name} faulted at robot {status[1]}, "
+                                   f"step {status[3]} (code {status[2]})")
+            if world.pgrid.shape[2] != 0:
+                world.rebuild_puck_grid()
+                rebuilds += 1
+            if status[0] != STATUS_OK:
+                break
+        return time.thread_time() - c0, time.perf_counter() - w0, rebuilds
+
+
 def step_world(world: swarm.World, ctrl: Any, params: Any, n_steps: int, warmup: int = 0
                ) -> tuple[float, float, int]:
     """(cpu s, wall s, overflowed-grid rebuilds) of ``n_steps`` steps of a built world,
-    timed after ``warmup`` untimed steps.
+    timed after ``warmup`` untimed steps (``WorldDriver``).
 
-    Driven like ``swarm.run`` (chunks of one default record interval, the puck
-    grid rebuilt between chunks on overflow) but without recording. The warm-up
-    keeps the first touches of freshly allocated arrays (page faults, cold
-    caches: a cost of construction, which is excluded too) out of the per-step
-    cost."""
-    n = world.robots.xy.shape[0]
-    memory = np.ascontiguousarray(ctrl.init_memory(params, n), dtype=np.float64)
-    cparams = params_to_array(params)
-    loop = compiled_advance(world.wp, world.robots, world.pucks, world.obst, world.pgrid,
-                            world.rgrid, world.scratch) if ctrl.compiled else None
-    # swarm.run rebuilds an overflowed puck grid between record intervals; keep that
-    # cadence (the default 60 s) even though this driver records nothing
-    chunk = steps_per(REBUILD_EVERY_S, world.wp.dt)
-    status = world.scratch.status
-    rebuilds = 0
-    step = 0
-    c0, w0 = time.thread_time(), time.perf_counter()
-    while step < warmup + n_steps:
-        if step == warmup:
-            c0, w0 = time.thread_time(), time.perf_counter()
-        end = warmup if step < warmup else warmup + n_steps
-        k = min(chunk - step % chunk, end - step)
-        args = (step, k, world.seed, world.wp, world.robots, world.pucks, world.obst,
-                world.pgrid, world.rgrid, world.scratch, memory, cparams, world.mask_ones)
-        done = loop(ctrl.decide, *args) if loop is not None else \
-            python_advance(ctrl.decide, *args)[0]
-        step += done
-        if status[0] == STATUS_FAULT:
-            raise RuntimeError(f"controller {ctrl.name} faulted at robot {status[1]}, "
-                               f"step {status[3]} (code {status[2]})")
-        if world.pgrid.shape[2] != 0:
-            world.rebuild_puck_grid()
-            rebuilds += 1
-        if status[0] != STATUS_OK:
-            break
-    return time.thread_time() - c0, time.perf_counter() - w0, rebuilds
+    The warm-up keeps the first touches of freshly allocated arrays (page faults, cold
+    caches: a cost of construction, which is excluded too) out of the per-step cost."""
+    driver = WorldDriver(world, ctrl, params)
+    _, _, early = driver.run(warmup)
+    cpu, wall, rebuilds = driver.run(n_steps)
+    return cpu, wall, early + rebuilds
 
 
 def warm_up(name: str) -> None:
