@@ -67,3 +67,23 @@ def test_plot_decodes(report, tmp_path):
     png = plot_scale.main([str(path), str(tmp_path / "scale.png")])
     with Image.open(png) as im:
         assert im.size[0] > 300 and im.size[1] > 200
+
+
+def test_cost_ratio_alternates_the_points_and_takes_the_median_of_its_rounds(tmp_path):
+    from benchmarks import bench_cost_ratio
+
+    out = tmp_path / "cost.json"
+    r = bench_cost_ratio.main(["--controllers", "random_walk", "--rounds", "3",
+                               "--out", str(out)])
+    assert json.loads(out.read_text()) == json.loads(json.dumps(r))
+    e = r["controllers"]["random_walk"]
+    small, large = e["small"], e["large"]
+    assert (small["robots"], small["pucks"]) == (10, 490)
+    assert (large["robots"], large["pucks"]) == (10_000, 100_000)
+    # the same robot-steps per round at both points: 30 steps of 10,000 robots
+    assert large["steps_per_round"] == 30 and small["steps_per_round"] == 30_000
+    rounds = [b / a for a, b in zip(small["all_ns_per_robot_step_cpu"],
+                                    large["all_ns_per_robot_step_cpu"], strict=True)]
+    assert len(rounds) == 3 and e["round_ratios_cpu"] == pytest.approx(rounds)
+    assert e["ratio_cpu"] == pytest.approx(sorted(rounds)[1])
+    assert e["met"] == (e["ratio_cpu"] <= 2.0)
