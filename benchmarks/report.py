@@ -81,8 +81,8 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
         out += ["## Cost per robot-step at scale, every built-in controller "
                 "(`bench_cost_ratio.json`)", "",
                 f"CPU ns per robot-step at (10 robots, 490 pucks) and (10,000 robots, 100,000 "
-                f"pucks), median of repeats; the ratio is the median over pairs of repeats "
-                f"made one after the other where the JSON has them (load average "
+                f"pucks), median of repeats; the ratio is the median over rounds in which the "
+                f"two points ran one after the other, where the JSON has them (load average "
                 f"{cost['load_average_start'][0]:.1f} to {cost['load_average_end'][0]:.1f}); "
                 f"target <= {cost['target']:g}x:", "",
                 "| controller | (10, 490) | (10,000, 100,000) | ratio | met? | fastest repeats "
