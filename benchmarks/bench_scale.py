@@ -204,9 +204,8 @@ def warm_up(name: str) -> None:
 
 
 def measure_point(scenario: swarm.Scenario, name: str, budget: int, max_s: float,
-                  min_steps: int, repeats: int, first_seed: int = 1) -> dict[str, Any]:
-    """Median robot-steps/s of one scale point; steps fixed per point from a probe.
-    The repeats run worlds of seeds ``first_seed``, ``first_seed + 1``, ..."""
+                  min_steps: int, repeats: int) -> dict[str, Any]:
+    """Median robot-steps/s of one scale point; steps fixed per point from a probe."""
     ctrl, params = resolve(name)
     n = scenario.robots.count
     c0 = time.perf_counter()
@@ -222,7 +221,7 @@ def measure_point(scenario: swarm.Scenario, name: str, budget: int, max_s: float
     cpu, wall, builds, rebuilt = [], [], [], []
     for r in range(repeats):
         b0 = time.perf_counter()
-        world = swarm.World(scenario, first_seed + r, senses_of(ctrl))
+        world = swarm.World(scenario, 1 + r, senses_of(ctrl))
         builds.append(time.perf_counter() - b0)
         c, w, nr = step_world(world, ctrl, params, steps, WARMUP_STEPS)
         cpu.append(c)

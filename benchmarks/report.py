@@ -81,26 +81,21 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
         out += ["## Cost per robot-step at scale, every built-in controller "
                 "(`bench_cost_ratio.json`)", "",
                 f"CPU ns per robot-step at (10 robots, 490 pucks) and (10,000 robots, 100,000 "
-                f"pucks), median of repeats; the ratio is the median over rounds in which the "
-                f"two points ran one after the other, where the JSON has them (load average "
+                f"pucks), median of rounds in which the two points ran one after the other, "
+                f"the ratio the median of the rounds' ratios (load average "
                 f"{cost['load_average_start'][0]:.1f} to {cost['load_average_end'][0]:.1f}); "
                 f"target <= {cost['target']:g}x:", "",
                 "| controller | (10, 490) | (10,000, 100,000) | ratio | met? | fastest repeats "
                 "(small, large, ratio) |", "|---|---:|---:|---:|---|---|"]
 
-        def each(r: dict) -> list[float]:   # CPU ns per robot-step of every repeat
-            if "all_ns_per_robot_step_cpu" in r:
-                return r["all_ns_per_robot_step_cpu"]
-            return [1e9 * c / r["robot_steps"] for c in r["all_cpu_s"]]
-
         for name, r in cost["controllers"].items():
-            fast = [min(each(r[k])) for k in ("small", "large")]
+            fast = [min(r[k]["all_ns_per_robot_step_cpu"]) for k in ("small", "large")]
             out.append(f"| {name} | {r['small']['ns_per_robot_step_cpu']:,.0f} | "
                        f"{r['large']['ns_per_robot_step_cpu']:,.0f} | {r['ratio_cpu']:.2f}x | "
                        f"{'yes' if r['met'] else 'no'} | {fast[0]:,.0f}, {fast[1]:,.0f}, "
                        f"{fast[1] / fast[0]:.2f}x |")
-        spread = max(max(each(r["large"])) / min(each(r["large"]))
-                     for r in cost["controllers"].values())
+        spread = max(max(ns) / min(ns) for ns in (r["large"]["all_ns_per_robot_step_cpu"]
+                                                   for r in cost["controllers"].values()))
         out += ["", f"The repeats of the large point differ by up to {spread:.1f}x (every "
                 "repeat is in the JSON); the fastest repeats show the engine with the least "
                 "interference.", ""]
