@@ -151,7 +151,7 @@ class World:
             cand=np.zeros(n, np.int64), near=np.zeros(max(p, 1), np.int32),
             settle=np.zeros(max(p, 1), np.int32),
             conc_dirs=np.zeros((len(edges), 3)),
-            conc_spans=np.zeros((len(edges), 2), np.int64),
+            conc_spans=np.zeros((len(edges), 3), np.int64),
             conc_sums=np.zeros((5, 2), np.int64),
             events=np.zeros(N_EVENTS, np.int64),
             status=np.zeros(STATUS_SIZE, np.int64))

@@ -16,7 +16,10 @@ number of pucks:
   together. A cell counts as off an edge only with a margin of ``MARGIN`` m,
   and the robot's own row is resolved puck by puck, so any puck whose
   classification could depend on rounding is classified by the same per-puck
-  test as the first method: both give identical counts.
+  test as the first method: both give identical counts. For five sectors that
+  tile the front (the usual case) the grid is read edge by edge instead
+  (``_grid_tiled``): per edge and row one prefix count and the edge's own cells,
+  about 2x less work than the rows' runs between edges.
 
 Detectors of a finite range (``sensors.concentration_range``) count only the
 pucks within that distance of the robot's centre: ``concentration_counts_near``
@@ -44,6 +47,7 @@ from numba import njit
 
 from swarm.controller import OBS_CONC, OBS_CONC_BEARING, OBS_CONC_DISTANCE
 from swarm.kernels.fixed import FIX_UNIT, fixed
+from swarm.kernels.grid import RANGE_SLACK
 
 N_SECTORS = 5
 MARGIN = 1e-9   # m: cells closer than this to an edge line are resolved puck by puck
@@ -333,29 +337,212 @@ def _count_listed(x, y, c, s, edges, lookup, sorted_xy, listed, n_listed, sums, 
 
 
 @njit(cache=True, _nrt=False)
+def _world_edge(edges, e, c, s):
+    """World direction (ux, uy) of sector edge e of five sectors that tile the front.
+
+    The outer edges bound the front test's half-plane, so their lines are taken as
+    the robot's lateral axis exactly (the edge vectors can be a rounding off it):
+    one of them points up and the other down, or both lie flat."""
+    n_edges = edges.shape[0]
+    ex = 0.0 if e == 0 or e == n_edges - 1 else edges[e, 0]
+    ey = -1.0 if e == 0 else 1.0 if e == n_edges - 1 else edges[e, 1]
+    return c * ex - s * ey, s * ex + c * ey
+
+
+@njit(cache=True, _nrt=False)
+def _bands_contiguous(edges, c, s):
+    """True when the edges pointing up, and those pointing down, are consecutive
+    edges (as they are, the edges spanning a half-turn and the inner ones 36 deg
+    apart): ``_grid_tiled`` relies on it."""
+    for sign in (1.0, -1.0):
+        e0 = edges.shape[0]
+        e1 = -1
+        n = 0
+        for e in range(edges.shape[0]):
+            if sign * _world_edge(edges, e, c, s)[1] > 0.0:
+                e0 = min(e0, e)
+                e1 = max(e1, e)
+                n += 1
+        if n > 0 and e1 - e0 + 1 != n:
+            return False
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def _edge_flags(c, s, ex, ey, edge, n_edges, sorted_xy, x, y, listed, n_listed, acc):
+    """Add to ``acc (3,)`` the count and fixed-point sums of the pucks ``listed[:n_listed]``
+    that lie counter-clockwise of sector edge ``edge`` (direction (ex, ey) in the robot
+    frame), by the brute-force method's own test: for the two outer edges (-+90 deg)
+    the front test (in front, resp. behind), for an inner edge its cross product."""
+    n = 0
+    gx = 0
+    gy = 0
+    outer_first = edge == 0
+    outer_last = edge == n_edges - 1
+    for t in range(n_listed):
+        q = listed[t]
+        px = sorted_xy[q, 0]
+        py = sorted_xy[q, 1]
+        dx = px - x
+        dy = py - y
+        fx = c * dx + s * dy
+        fy = -s * dx + c * dy
+        front = (fx > 0.0) | ((fx == 0.0) & (fy > 0.0))
+        if outer_first:
+            f = front
+        elif outer_last:
+            f = not front
+        else:
+            f = ex * fy - ey * fx > 0.0
+        k = np.int64(f)
+        n += k
+        gx += k * fixed(px)
+        gy += k * fixed(py)
+    acc[0] += n
+    acc[1] += gx
+    acc[2] += gy
+
+
+@njit(cache=True, _nrt=False)
+def _grid_tiled(x, y, c, s, edges, lookup, nx, ny, h, inv_h, row_prefix, sorted_xy, sorted_base,
+                sorted_cum, ccw, listed, sums, out, row):
+    """``concentration_counts_grid`` for five sectors that tile the front.
+
+    The rows above the robot are passed only by the edges that point up, the rows
+    below only by those that point down; the robot's own rows are counted puck by
+    puck (``_count_listed``). Each edge is followed on its own through the rows of
+    its band: the pucks of the cells wholly counter-clockwise of it (left of an
+    edge pointing up, right of one pointing down) are counted from the row's prefix
+    counts, those of the cells it passes through (widened by ``MARGIN``) one by one
+    by the brute-force method's test for that edge (``_edge_flags``). That gives,
+    per edge, the band's pucks counter-clockwise of it, ``ccw[e]`` (count and
+    fixed-point sums). Consecutive edges e and e + 1 bound sector ``lookup[e + 1]``
+    (the outermost "sectors", ``lookup[0]`` and ``lookup[B]``, are behind the
+    robot), and in a band the pucks counter-clockwise of e + 1 are among those
+    counter-clockwise of e, so with the band's edges e0..e1: sector lookup[e + 1]
+    holds ccw[e] - ccw[e + 1] of the band's pucks (e0 <= e < e1), lookup[e1 + 1]
+    holds ccw[e1] and lookup[e0] the rest. Every puck is classified as the
+    brute-force method classifies it: off an edge's cells it lies more than MARGIN
+    from that edge, where the test cannot round the other way.
+    """
+    n_edges = edges.shape[0]
+    last = nx - 1
+    width = nx * h
+    # rows: below the robot [0, r_lo), its own [r_lo, r_hi), above it [r_hi, ny)
+    r_lo = 0
+    while r_lo < ny and (r_lo + 1) * h + APEX_PAD < y:
+        r_lo += 1
+    r_hi = r_lo
+    while r_hi < ny and r_hi * h - APEX_PAD <= y:
+        r_hi += 1
+    n_listed = 0
+    for cy in range(r_lo, r_hi):
+        n_listed = _list_run(cy, 0, last, sorted_base, row_prefix, listed, n_listed)
+    _count_listed(x, y, c, s, edges, lookup, sorted_xy, listed, n_listed, sums, out, row)
+    for band in range(2):
+        up = band == 0
+        c0 = r_hi if up else 0
+        c1 = ny if up else r_lo
+        e0 = n_edges
+        e1 = -1
+        for e in range(n_edges):
+            ccw[e, 0] = 0
+            ccw[e, 1] = 0
+            ccw[e, 2] = 0
+            ux, uy = _world_edge(edges, e, c, s)
+            if (up and uy > 0.0) or (not up and uy < 0.0):
+                e0 = min(e0, e)
+                e1 = max(e1, e)
+                slope = ux / uy
+                margin = MARGIN / abs(uy)
+                n_listed = 0
+                for cy in range(c0, c1):
+                    # the columns the edge passes through in this row, widened by the
+                    # margin and by RANGE_SLACK cells (the columns by the reciprocal)
+                    xa = x + (cy * h - y) * slope
+                    xb = xa + h * slope
+                    lo = min(xa, xb) - margin
+                    hi = max(xa, xb) + margin
+                    base = sorted_base[cy]
+                    if (hi < 0.0 and up) or (lo >= width and not up):
+                        continue     # no cell counter-clockwise of the edge
+                    if hi < 0.0 or lo >= width:
+                        q0 = base    # every cell
+                        q1 = sorted_base[cy + 1]
+                    else:
+                        a = int(max(lo * inv_h - RANGE_SLACK, 0.0))
+                        b = int(min(hi * inv_h + RANGE_SLACK, float(last)))
+                        pa = base + row_prefix[cy, a]
+                        pb = base + row_prefix[cy, b + 1]
+                        for q in range(pa, pb):
+                            listed[n_listed] = q
+                            n_listed += 1
+                        q0 = base if up else pb
+                        q1 = pa if up else sorted_base[cy + 1]
+                    ccw[e, 0] += q1 - q0
+                    ccw[e, 1] += sorted_cum[q1, 0] - sorted_cum[q0, 0]
+                    ccw[e, 2] += sorted_cum[q1, 1] - sorted_cum[q0, 1]
+                _edge_flags(c, s, edges[e, 0], edges[e, 1], e, n_edges, sorted_xy, x, y,
+                            listed, n_listed, ccw[e])
+        if e1 < 0:
+            continue         # no edge passes the band: it lies behind the robot
+        q0 = sorted_base[c0]
+        q1 = sorted_base[c1]
+        total_n = q1 - q0
+        total_x = sorted_cum[q1, 0] - sorted_cum[q0, 0]
+        total_y = sorted_cum[q1, 1] - sorted_cum[q0, 1]
+        for e in range(e0 - 1, e1 + 1):
+            k = lookup[e + 1]
+            if k < 0:
+                continue
+            if e < e0:       # clockwise of e0
+                dn = total_n - ccw[e0, 0]
+                dx = total_x - ccw[e0, 1]
+                dy = total_y - ccw[e0, 2]
+            elif e == e1:    # counter-clockwise of e1
+                dn = ccw[e1, 0]
+                dx = ccw[e1, 1]
+                dy = ccw[e1, 2]
+            else:
+                dn = ccw[e, 0] - ccw[e + 1, 0]
+                dx = ccw[e, 1] - ccw[e + 1, 1]
+                dy = ccw[e, 2] - ccw[e + 1, 2]
+            out[row, OBS_CONC + k] += dn
+            sums[k, 0] += dx
+            sums[k, 1] += dy
+
+
+@njit(cache=True, _nrt=False)
 def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_prefix, sorted_xy,
                               sorted_base, sorted_cum, dirs, spans, listed, sums, out, row):
     """Exact counts per sector from the puck grid (see the module docstring).
 
-    Row by row: in a band of cells above (below) the robot, only the boundary
-    rays pointing up (down) pass, each through a few cells. Those cells are
-    resolved puck by puck; every run of cells between them lies wholly in one
-    sector (or behind the robot), found from one point of the run, and is
+    Five sectors that tile the front (the usual case): edge by edge
+    (``_grid_tiled``). Other layouts, row by row: in a band of cells above (below)
+    the robot, only the boundary rays pointing up (down) pass, each through a few
+    cells. Those cells are resolved puck by puck; every run of cells between them
+    lies wholly in one sector (or in none), found from one point of the run, and is
     counted from the row's prefix counts (its coordinate sums from the running
     sums ``sorted_cum``). The robot's own row is resolved puck by puck. Each
     crossed cell is visited once, for all sectors together.
 
-    dirs (B, 3) float64, spans (B, 2) int64, listed (n_pucks,) int32 and sums (5, 2)
-    int64 are scratch buffers (B sector edges). With five sectors that tile the front
-    (the usual case) the cells to resolve are only listed on the way, and their pucks
-    counted together at the end (``_count_listed``). The grid must hold every floor
-    puck (no overflow) and its cell-ordered positions must be fresh
+    dirs (B, 3) float64, spans (B, 3) int64, listed (n_pucks,) int32 and sums (5, 2)
+    int64 are scratch buffers (B sector edges). The grid must hold every floor puck
+    (no overflow) and its cell-ordered positions must be fresh
     (``grid.puck_grid_sort``).
     """
     nx = g_shape[0]
     ny = g_shape[1]
     h = g_cell[0]
     tiled = is_tiled(edges, lookup)
+    if tiled and _bands_contiguous(edges, c, s):
+        for k in range(N_SECTORS):
+            out[row, OBS_CONC + k] = 0.0
+        clear_sums(sums)
+        _grid_tiled(x, y, c, s, edges, lookup, nx, ny, h, g_cell[1], row_prefix, sorted_xy,
+                    sorted_base, sorted_cum, spans, listed, sums, out, row)
+        write_bearings(x, y, c, s, sums, out, row)
+        return
     n_edges = edges.shape[0]
     # boundary rays in the world frame: the sector edges. The sectors lie within
     # +-90 deg (``sector_boundaries``), so the line bounding the front half-plane is
@@ -372,17 +559,13 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_pr
     for k in range(N_SECTORS):
         out[row, OBS_CONC + k] = 0.0
     clear_sums(sums)
-    n_listed = 0
     last = nx - 1
     for cy in range(ny):
         y0 = cy * h
         y1 = y0 + h
         if y0 - APEX_PAD <= y <= y1 + APEX_PAD:
-            if tiled:
-                n_listed = _list_run(cy, 0, last, sorted_base, row_prefix, listed, n_listed)
-            else:
-                _resolve_run(cy, 0, last, x, y, c, s, edges, lookup, tiled, sorted_xy,
-                             sorted_base, row_prefix, sums, out, row)
+            _resolve_run(cy, 0, last, x, y, c, s, edges, lookup, tiled, sorted_xy,
+                         sorted_base, row_prefix, sums, out, row)
             continue
         upper = y0 > y
         n_spans = 0
@@ -424,13 +607,7 @@ def concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell, row_pr
                     sums[k, 0] += sorted_cum[q1, 0] - sorted_cum[q0, 0]
                     sums[k, 1] += sorted_cum[q1, 1] - sorted_cum[q0, 1]
             if b >= pos:
-                if tiled:
-                    n_listed = _list_run(cy, max(a, pos), b, sorted_base, row_prefix, listed,
-                                         n_listed)
-                else:
-                    _resolve_run(cy, max(a, pos), b, x, y, c, s, edges, lookup, tiled,
-                                 sorted_xy, sorted_base, row_prefix, sums, out, row)
+                _resolve_run(cy, max(a, pos), b, x, y, c, s, edges, lookup, tiled,
+                             sorted_xy, sorted_base, row_prefix, sums, out, row)
                 pos = b + 1
-    if tiled:
-        _count_listed(x, y, c, s, edges, lookup, sorted_xy, listed, n_listed, sums, out, row)
     write_bearings(x, y, c, s, sums, out, row)

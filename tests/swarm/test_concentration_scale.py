@@ -9,7 +9,9 @@ from hypothesis import strategies as st
 
 import swarm
 from swarm.controller import OBS_CONC, OBS_CONC_BEARING, OBS_CONC_DISTANCE
-from swarm.run import World
+from swarm.kernels.conc import _bands_contiguous
+from swarm.kernels.sense import sector_boundaries
+from swarm.run import SECTOR_CENTRES, World
 
 
 def detectors(obs):
@@ -38,16 +40,13 @@ def test_grid_counts_equal_brute_force_on_random_layouts(n_robots, n_pucks, side
     assert np.array_equal(detectors(brute.sense()), detectors(grid.sense()))
 
 
-@pytest.mark.parametrize("theta", [0.0, math.pi / 2, -math.pi / 2, math.pi, math.pi / 4,
-                                   math.radians(18.0), math.radians(-54.0)])
-def test_edge_aligned_headings_and_pucks_on_edge_lines(theta):
-    # pucks placed exactly on the sector edge lines and on grid cell borders
-    x, y = 1.0, 1.0
+def edge_line_world(theta, x=1.0, y=1.0):
+    """A robot at (x, y) heading theta among pucks placed exactly on its sector edge lines,
+    a hair to either side of them (where rounding decides) and on grid cell borders."""
     pts = []
     for edge in (-90.0, -54.0, -18.0, 18.0, 54.0, 90.0):
         a = theta + math.radians(edge)
         for dist in (0.1, 0.25, 0.5, 0.75):
-            # on the line, and a hair to either side of it (where rounding decides)
             for off in (0.0, 1e-15, -1e-15, 1e-12, -1e-12):
                 px = x + dist * math.cos(a) - off * math.sin(a)
                 py = y + dist * math.sin(a) + off * math.cos(a)
@@ -57,10 +56,44 @@ def test_edge_aligned_headings_and_pucks_on_edge_lines(theta):
     data = {"arena": {"width": 2.0, "height": 2.0},
             "robots": {"count": 1, "start_poses": [[x, y, theta]]},
             "pucks": {"layout": "custom", "positions": pts, "allow_overlap": True}}
-    s = swarm.scenario.build_scenario(data)
+    return swarm.scenario.build_scenario(data)
+
+
+@pytest.mark.parametrize("theta", [0.0, math.pi / 2, -math.pi / 2, math.pi, math.pi / 4,
+                                   math.radians(18.0), math.radians(-54.0),
+                                   math.pi - math.radians(18.0), math.radians(72.0)])
+def test_edge_aligned_headings_and_pucks_on_edge_lines(theta):
+    # headings that lay an edge flat (on a row of cells), or upright
+    s = edge_line_world(theta)
     a = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=1000000"]), 1).sense()
     b = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=0"]), 1).sense()
     assert np.array_equal(detectors(a), detectors(b))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-math.pi, math.pi), st.floats(0.3, 1.7), st.floats(0.3, 1.7))
+def test_any_heading_and_place_with_pucks_on_edge_lines(theta, x, y):
+    s = edge_line_world(theta, x, y)
+    a = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=1000000"]), 1).sense()
+    b = World(swarm.apply_overrides(s, ["engine.conc_grid_min_pucks=0"]), 1).sense()
+    assert np.array_equal(detectors(a), detectors(b))
+
+
+@given(st.floats(-math.pi, math.pi))
+def test_the_edge_by_edge_method_reads_every_heading(theta):
+    # the tiled sectors' up- and down-pointing edges are runs of consecutive edges, so
+    # the edge-by-edge method (not its row-by-row fallback) is what the tests above check
+    edges, lookup = sector_boundaries(SECTOR_CENTRES, math.radians(18.0))
+    assert _bands_contiguous(edges, math.cos(theta), math.sin(theta))
+    for c, s in ((0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (-1.0, 0.0)):
+        assert _bands_contiguous(edges, c, s)
+
+
+def test_edges_that_do_not_split_into_two_runs_are_refused():
+    edges, _ = sector_boundaries(SECTOR_CENTRES, math.radians(18.0))
+    odd = edges.copy()
+    odd[1] = -odd[1]       # an inner edge reversed: at heading 0 edges 1, 3, 4, 5 point up
+    assert not _bands_contiguous(odd, 1.0, 0.0)
 
 
 @pytest.mark.parametrize("name", ["concentration", "immune_amygdala_advisor"])
