@@ -369,16 +369,21 @@ def _bands_contiguous(edges, c, s):
 
 
 @njit(cache=True, _nrt=False)
-def _edge_flags(c, s, ex, ey, edge, n_edges, sorted_xy, x, y, listed, n_listed, acc):
-    """Add to ``acc (3,)`` the count and fixed-point sums of the pucks ``listed[:n_listed]``
-    that lie counter-clockwise of sector edge ``edge`` (direction (ex, ey) in the robot
-    frame), by the brute-force method's own test: for the two outer edges (-+90 deg)
-    the front test (in front, resp. behind), for an inner edge its cross product."""
+def _edge_flags(c, s, ex, ey, edge, n_edges, sorted_xy, x, y, listed, n_listed):
+    """Count and fixed-point sums of the pucks ``listed[:n_listed]`` that lie
+    counter-clockwise of sector edge ``edge`` (direction (ex, ey) in the robot frame),
+    by the brute-force method's own test: for an inner edge its cross product; for
+    the two outer edges the front test (in front of edge 0, behind edge B - 1), which
+    is the cross product with (0, -1), resp. (0, 1), exactly (0 * fy is 0, and 1 * fx
+    is fx), except on the lateral axis itself, where the front test decides by fy."""
+    outer = edge == 0 or edge == n_edges - 1
+    first = edge == 0
+    if outer:
+        ex = 0.0
+        ey = -1.0 if first else 1.0
     n = 0
     gx = 0
     gy = 0
-    outer_first = edge == 0
-    outer_last = edge == n_edges - 1
     for t in range(n_listed):
         q = listed[t]
         px = sorted_xy[q, 0]
@@ -387,20 +392,60 @@ def _edge_flags(c, s, ex, ey, edge, n_edges, sorted_xy, x, y, listed, n_listed, 
         dy = py - y
         fx = c * dx + s * dy
         fy = -s * dx + c * dy
-        front = (fx > 0.0) | ((fx == 0.0) & (fy > 0.0))
-        if outer_first:
-            f = front
-        elif outer_last:
-            f = not front
-        else:
-            f = ex * fy - ey * fx > 0.0
+        cross = ex * fy - ey * fx
+        f = cross > 0.0
+        if outer and cross == 0.0:
+            f = (fy > 0.0) == first
         k = np.int64(f)
         n += k
         gx += k * fixed(px)
         gy += k * fixed(py)
-    acc[0] += n
-    acc[1] += gx
-    acc[2] += gy
+    return n, gx, gy
+
+
+@njit(cache=True, _nrt=False)
+def _edge_rows(x, y, slope, margin, up, c0, c1, h, inv_h, width, last, row_prefix, sorted_base,
+               sorted_cum, listed):
+    """One edge through rows c0..c1-1 of its band, outward from the robot: the count and
+    fixed-point sums of the pucks in the cells wholly counter-clockwise of it (left of
+    an edge pointing up, right of one pointing down), and the pucks of the cells it
+    passes through, listed into ``listed`` (their number returned first). Once the
+    edge has left the grid sideways it stays out in the rows further on, whose cells
+    then all lie on one side of it: counted together."""
+    n_listed = 0
+    n = 0
+    gx = 0
+    gy = 0
+    for i in range(c1 - c0):
+        cy = c0 + i if up else c1 - 1 - i
+        # the columns the edge passes through in this row, widened by the margin and
+        # by RANGE_SLACK cells (the columns by the reciprocal side: a product)
+        xa = x + (cy * h - y) * slope
+        xb = xa + h * slope
+        lo = min(xa, xb) - margin
+        hi = max(xa, xb) + margin
+        if hi < 0.0 or lo >= width:
+            if (hi < 0.0) != up:    # the rest of the band is counter-clockwise of it
+                q0 = sorted_base[cy if up else c0]
+                q1 = sorted_base[c1 if up else cy + 1]
+                n += q1 - q0
+                gx += sorted_cum[q1, 0] - sorted_cum[q0, 0]
+                gy += sorted_cum[q1, 1] - sorted_cum[q0, 1]
+            break
+        base = sorted_base[cy]
+        a = int(max(lo * inv_h - RANGE_SLACK, 0.0))
+        b = int(min(hi * inv_h + RANGE_SLACK, float(last)))
+        pa = base + row_prefix[cy, a]
+        pb = base + row_prefix[cy, b + 1]
+        for q in range(pa, pb):
+            listed[n_listed] = q
+            n_listed += 1
+        q0 = base if up else pb
+        q1 = pa if up else sorted_base[cy + 1]
+        n += q1 - q0
+        gx += sorted_cum[q1, 0] - sorted_cum[q0, 0]
+        gy += sorted_cum[q1, 1] - sorted_cum[q0, 1]
+    return n_listed, n, gx, gy
 
 
 @njit(cache=True, _nrt=False)
@@ -453,37 +498,14 @@ def _grid_tiled(x, y, c, s, edges, lookup, nx, ny, h, inv_h, row_prefix, sorted_
             if (up and uy > 0.0) or (not up and uy < 0.0):
                 e0 = min(e0, e)
                 e1 = max(e1, e)
-                slope = ux / uy
-                margin = MARGIN / abs(uy)
-                n_listed = 0
-                for cy in range(c0, c1):
-                    # the columns the edge passes through in this row, widened by the
-                    # margin and by RANGE_SLACK cells (the columns by the reciprocal)
-                    xa = x + (cy * h - y) * slope
-                    xb = xa + h * slope
-                    lo = min(xa, xb) - margin
-                    hi = max(xa, xb) + margin
-                    base = sorted_base[cy]
-                    if (hi < 0.0 and up) or (lo >= width and not up):
-                        continue     # no cell counter-clockwise of the edge
-                    if hi < 0.0 or lo >= width:
-                        q0 = base    # every cell
-                        q1 = sorted_base[cy + 1]
-                    else:
-                        a = int(max(lo * inv_h - RANGE_SLACK, 0.0))
-                        b = int(min(hi * inv_h + RANGE_SLACK, float(last)))
-                        pa = base + row_prefix[cy, a]
-                        pb = base + row_prefix[cy, b + 1]
-                        for q in range(pa, pb):
-                            listed[n_listed] = q
-                            n_listed += 1
-                        q0 = base if up else pb
-                        q1 = pa if up else sorted_base[cy + 1]
-                    ccw[e, 0] += q1 - q0
-                    ccw[e, 1] += sorted_cum[q1, 0] - sorted_cum[q0, 0]
-                    ccw[e, 2] += sorted_cum[q1, 1] - sorted_cum[q0, 1]
-                _edge_flags(c, s, edges[e, 0], edges[e, 1], e, n_edges, sorted_xy, x, y,
-                            listed, n_listed, ccw[e])
+                n_listed, n, gx, gy = _edge_rows(x, y, ux / uy, MARGIN / abs(uy), up, c0, c1,
+                                                 h, inv_h, width, last, row_prefix,
+                                                 sorted_base, sorted_cum, listed)
+                fn, fgx, fgy = _edge_flags(c, s, edges[e, 0], edges[e, 1], e, n_edges,
+                                           sorted_xy, x, y, listed, n_listed)
+                ccw[e, 0] = n + fn
+                ccw[e, 1] = gx + fgx
+                ccw[e, 2] = gy + fgy
         if e1 < 0:
             continue         # no edge passes the band: it lies behind the robot
         q0 = sorted_base[c0]
