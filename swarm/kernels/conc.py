@@ -267,7 +267,7 @@ def _list_run(cy, cx0, cx1, sorted_base, row_prefix, listed, n_listed):
     ``listed``; returns the new length."""
     base = sorted_base[cy]
     for q in range(base + row_prefix[cy, cx0], base + row_prefix[cy, cx1 + 1]):
-        listed[n_listed] = q
+        listed[np.uint64(n_listed)] = q   # >= 0: no fix-up for negative indices
         n_listed += 1
     return n_listed
 
@@ -287,7 +287,7 @@ def _count_listed(x, y, c, s, edges, lookup, sorted_xy, listed, n_listed, sums, 
     x0 = x1 = x2 = x3 = x4 = 0
     y0 = y1 = y2 = y3 = y4 = 0
     for a in range(n_listed):
-        q = listed[a]
+        q = np.uint64(listed[a])   # >= 0: no fix-up for negative indices
         px = sorted_xy[q, 0]
         py = sorted_xy[q, 1]
         dx = px - x
@@ -385,7 +385,7 @@ def _edge_flags(c, s, ex, ey, edge, n_edges, sorted_xy, x, y, listed, n_listed):
     gx = 0
     gy = 0
     for t in range(n_listed):
-        q = listed[t]
+        q = np.uint64(listed[t])   # >= 0: no fix-up for negative indices
         px = sorted_xy[q, 0]
         py = sorted_xy[q, 1]
         dx = px - x
@@ -411,7 +411,10 @@ def _edge_rows(x, y, slope, margin, up, c0, c1, h, inv_h, width, last, row_prefi
     an edge pointing up, right of one pointing down), and the pucks of the cells it
     passes through, listed into ``listed`` (their number returned first). Once the
     edge has left the grid sideways it stays out in the rows further on, whose cells
-    then all lie on one side of it: counted together."""
+    then all lie on one side of it: counted together.
+
+    Every index here is >= 0: as unsigned integers, numba indexes without the fix-up
+    for negative indices (about 8 % of a reading)."""
     n_listed = 0
     n = 0
     gx = 0
@@ -426,25 +429,25 @@ def _edge_rows(x, y, slope, margin, up, c0, c1, h, inv_h, width, last, row_prefi
         hi = max(xa, xb) + margin
         if hi < 0.0 or lo >= width:
             if (hi < 0.0) != up:    # the rest of the band is counter-clockwise of it
-                q0 = sorted_base[cy if up else c0]
-                q1 = sorted_base[c1 if up else cy + 1]
+                q0 = sorted_base[np.uint64(cy if up else c0)]
+                q1 = sorted_base[np.uint64(c1 if up else cy + 1)]
                 n += q1 - q0
-                gx += sorted_cum[q1, 0] - sorted_cum[q0, 0]
-                gy += sorted_cum[q1, 1] - sorted_cum[q0, 1]
+                gx += sorted_cum[np.uint64(q1), 0] - sorted_cum[np.uint64(q0), 0]
+                gy += sorted_cum[np.uint64(q1), 1] - sorted_cum[np.uint64(q0), 1]
             break
-        base = sorted_base[cy]
+        base = sorted_base[np.uint64(cy)]
         a = int(max(lo * inv_h - RANGE_SLACK, 0.0))
         b = int(min(hi * inv_h + RANGE_SLACK, float(last)))
-        pa = base + row_prefix[cy, a]
-        pb = base + row_prefix[cy, b + 1]
+        pa = base + row_prefix[np.uint64(cy), np.uint64(a)]
+        pb = base + row_prefix[np.uint64(cy), np.uint64(b + 1)]
         for q in range(pa, pb):
-            listed[n_listed] = q
+            listed[np.uint64(n_listed)] = q
             n_listed += 1
         q0 = base if up else pb
-        q1 = pa if up else sorted_base[cy + 1]
+        q1 = pa if up else sorted_base[np.uint64(cy + 1)]
         n += q1 - q0
-        gx += sorted_cum[q1, 0] - sorted_cum[q0, 0]
-        gy += sorted_cum[q1, 1] - sorted_cum[q0, 1]
+        gx += sorted_cum[np.uint64(q1), 0] - sorted_cum[np.uint64(q0), 0]
+        gy += sorted_cum[np.uint64(q1), 1] - sorted_cum[np.uint64(q0), 1]
     return n_listed, n, gx, gy
 
 
