@@ -452,13 +452,53 @@ def _edge_rows(x, y, slope, margin, up, c0, c1, h, inv_h, width, last, row_prefi
 
 
 @njit(cache=True, _nrt=False)
+def _apex_row(x, y, c, s, edges, lookup, cy, h, inv_h, width, last, row_prefix, sorted_base,
+              sorted_cum, listed, n_listed, sums, out, row):
+    """Row cy, one of the robot's own rows: every edge's line crosses it near the robot.
+    The cells left of all the crossings (widened by the margin) lie in one sector, or
+    behind, and so do those right of them: each piece is counted from the prefix counts,
+    its sector found from its midpoint; the cells between are listed for
+    ``_count_listed``. Returns the new number listed."""
+    y0 = cy * h
+    lo_all = x
+    hi_all = x
+    for e in range(edges.shape[0]):
+        ux, uy = _world_edge(edges, e, c, s)
+        if uy == 0.0:        # a line along the row: every cell puck by puck
+            return _list_run(cy, 0, last, sorted_base, row_prefix, listed, n_listed)
+        slope = ux / uy
+        margin = MARGIN / abs(uy)
+        xa = x + (y0 - y) * slope
+        xb = xa + h * slope
+        lo_all = min(lo_all, min(xa, xb) - margin)
+        hi_all = max(hi_all, max(xa, xb) + margin)
+    a = int(min(max(lo_all * inv_h - RANGE_SLACK, 0.0), float(last)))
+    b = int(max(min(hi_all * inv_h + RANGE_SLACK, float(last)), 0.0))
+    base = sorted_base[cy]
+    ym = y0 + 0.5 * h - y
+    for side in range(2):
+        c0 = 0 if side == 0 else b + 1      # cells c0..c1-1, off every line
+        c1 = a if side == 0 else last + 1
+        if c1 > c0:
+            dx = 0.5 * (c0 + c1) * h - x
+            k = puck_sector(c * dx + s * ym, -s * dx + c * ym, edges, lookup, True)
+            if k >= 0:
+                q0 = base + row_prefix[cy, c0]
+                q1 = base + row_prefix[cy, c1]
+                out[row, OBS_CONC + k] += q1 - q0
+                sums[k, 0] += sorted_cum[q1, 0] - sorted_cum[q0, 0]
+                sums[k, 1] += sorted_cum[q1, 1] - sorted_cum[q0, 1]
+    return _list_run(cy, a, b, sorted_base, row_prefix, listed, n_listed)
+
+
+@njit(cache=True, _nrt=False)
 def _grid_tiled(x, y, c, s, edges, lookup, nx, ny, h, inv_h, row_prefix, sorted_xy, sorted_base,
                 sorted_cum, ccw, listed, sums, out, row):
     """``concentration_counts_grid`` for five sectors that tile the front.
 
     The rows above the robot are passed only by the edges that point up, the rows
-    below only by those that point down; the robot's own rows are counted puck by
-    puck (``_count_listed``). Each edge is followed on its own through the rows of
+    below only by those that point down; the robot's own rows, which every edge's
+    line crosses, are read by ``_apex_row``. Each edge is followed on its own through the rows of
     its band: the pucks of the cells wholly counter-clockwise of it (left of an
     edge pointing up, right of one pointing down) are counted from the row's prefix
     counts, those of the cells it passes through (widened by ``MARGIN``) one by one
@@ -485,7 +525,8 @@ def _grid_tiled(x, y, c, s, edges, lookup, nx, ny, h, inv_h, row_prefix, sorted_
         r_hi += 1
     n_listed = 0
     for cy in range(r_lo, r_hi):
-        n_listed = _list_run(cy, 0, last, sorted_base, row_prefix, listed, n_listed)
+        n_listed = _apex_row(x, y, c, s, edges, lookup, cy, h, inv_h, width, last, row_prefix,
+                             sorted_base, sorted_cum, listed, n_listed, sums, out, row)
     _count_listed(x, y, c, s, edges, lookup, sorted_xy, listed, n_listed, sums, out, row)
     for band in range(2):
         up = band == 0
