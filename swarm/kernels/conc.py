@@ -19,7 +19,7 @@ number of pucks:
   test as the first method: both give identical counts. For five sectors that
   tile the front (the usual case) the grid is read edge by edge instead
   (``_grid_tiled``): per edge and row one prefix count and the edge's own cells,
-  about 2x less work than the rows' runs between edges.
+  about a third of the instructions of the rows' runs between edges.
 
 Detectors of a finite range (``sensors.concentration_range``) count only the
 pucks within that distance of the robot's centre: ``concentration_counts_near``
