@@ -112,7 +112,7 @@ class Scratch(NamedTuple):
     near: np.ndarray         # (p,) int32 candidate pucks of a query
     settle: np.ndarray       # (p,) int32 pucks waiting to settle (grip)
     conc_dirs: np.ndarray    # (B, 3) sector edges in the world frame (concentration)
-    conc_spans: np.ndarray   # (B, 2) int64 cell columns those edges cross in a row
+    conc_spans: np.ndarray   # (B, 3) int64 per edge: a row's cells it crosses, or its pucks' sums
     conc_sums: np.ndarray    # (5, 2) int64 fixed-point puck coordinate sums per sector
     events: np.ndarray       # (N_EVENTS,) int64 cumulative counters
     status: np.ndarray       # (STATUS_SIZE,) int64
@@ -354,7 +354,7 @@ class ThreadScratch(NamedTuple):
     ws: np.ndarray           # (T, 5, 6)
     near: np.ndarray         # (T, p) int32
     conc_dirs: np.ndarray    # (T, B, 3)
-    conc_spans: np.ndarray   # (T, B, 2) int64
+    conc_spans: np.ndarray   # (T, B, 3) int64
     conc_sums: np.ndarray    # (T, 5, 2) int64
     faults: np.ndarray       # (n,) int64, fault code of each robot's last command
 

@@ -496,22 +496,21 @@ def _grid_tiled(x, y, c, s, edges, lookup, nx, ny, h, inv_h, row_prefix, sorted_
                 sorted_cum, ccw, listed, sums, out, row):
     """``concentration_counts_grid`` for five sectors that tile the front.
 
-    The rows above the robot are passed only by the edges that point up, the rows
-    below only by those that point down; the robot's own rows, which every edge's
-    line crosses, are read by ``_apex_row``. Each edge is followed on its own through the rows of
-    its band: the pucks of the cells wholly counter-clockwise of it (left of an
+    The rows above the robot are passed only by the edges that point up, the rows below
+    only by those that point down; the robot's own rows, which every edge's line
+    crosses, are read by ``_apex_row``. Each edge is followed on its own through the
+    rows of its band: the pucks of the cells wholly counter-clockwise of it (left of an
     edge pointing up, right of one pointing down) are counted from the row's prefix
-    counts, those of the cells it passes through (widened by ``MARGIN``) one by one
-    by the brute-force method's test for that edge (``_edge_flags``). That gives,
-    per edge, the band's pucks counter-clockwise of it, ``ccw[e]`` (count and
-    fixed-point sums). Consecutive edges e and e + 1 bound sector ``lookup[e + 1]``
-    (the outermost "sectors", ``lookup[0]`` and ``lookup[B]``, are behind the
-    robot), and in a band the pucks counter-clockwise of e + 1 are among those
-    counter-clockwise of e, so with the band's edges e0..e1: sector lookup[e + 1]
-    holds ccw[e] - ccw[e + 1] of the band's pucks (e0 <= e < e1), lookup[e1 + 1]
-    holds ccw[e1] and lookup[e0] the rest. Every puck is classified as the
-    brute-force method classifies it: off an edge's cells it lies more than MARGIN
-    from that edge, where the test cannot round the other way.
+    counts, those of the cells it passes through (widened by ``MARGIN``) one by one by
+    the brute-force method's test for that edge (``_edge_flags``). That gives, per edge,
+    the band's pucks counter-clockwise of it, ``ccw[e]`` (count and fixed-point sums).
+    Consecutive edges e and e + 1 bound sector ``lookup[e + 1]`` (the outermost
+    "sectors", ``lookup[0]`` and ``lookup[B]``, are behind the robot), and in a band the
+    pucks counter-clockwise of e + 1 are among those counter-clockwise of e, so with the
+    band's edges e0..e1: sector lookup[e + 1] holds ccw[e] - ccw[e + 1] of the band's
+    pucks (e0 <= e < e1), lookup[e1 + 1] holds ccw[e1] and lookup[e0] the rest. Every
+    puck is classified as the brute-force method classifies it: off an edge's cells it
+    lies more than MARGIN from that edge, where the test cannot round the other way.
     """
     n_edges = edges.shape[0]
     last = nx - 1

@@ -302,7 +302,7 @@ def sense_all(step, wp, sector_geom, edges, lookup, robots, pucks, obst, pgrid, 
     (``wp.sense_mask``) and requested it in its last command (``cmd[i, CMD_SENSE]``);
     otherwise its slots read 0.
 
-    ws (5, 6), near (n_pucks,), conc_dirs (B, 3), conc_spans (B, 2) and conc_sums
+    ws (5, 6), near (n_pucks,), conc_dirs (B, 3), conc_spans (B, 3) and conc_sums
     (5, 2) int64 are scratch buffers (B sector edges).
     """
     for i in range(robots.xy.shape[0]):
