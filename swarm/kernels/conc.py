@@ -150,6 +150,29 @@ def concentration_counts(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, su
 
 
 @njit(cache=True, _nrt=False)
+def _add_by_edges(lookup, g0, g1, g2, g3, g4, gx0, gx1, gx2, gx3, gx4, gy0, gy1, gy2, gy3, gy4,
+                  sums, out, row):
+    """Add to the five sectors' counts and fixed-point sums the totals of pucks in front
+    (g0, gx0, gy0) and counter-clockwise of inner edges 1..4 (g1..g4, ...): sector
+    lookup[j + 1] holds those past edge j but not past edge j + 1."""
+    out[row, OBS_CONC + lookup[1]] += g0 - g1
+    out[row, OBS_CONC + lookup[2]] += g1 - g2
+    out[row, OBS_CONC + lookup[3]] += g2 - g3
+    out[row, OBS_CONC + lookup[4]] += g3 - g4
+    out[row, OBS_CONC + lookup[5]] += g4
+    sums[lookup[1], 0] += gx0 - gx1
+    sums[lookup[2], 0] += gx1 - gx2
+    sums[lookup[3], 0] += gx2 - gx3
+    sums[lookup[4], 0] += gx3 - gx4
+    sums[lookup[5], 0] += gx4
+    sums[lookup[1], 1] += gy0 - gy1
+    sums[lookup[2], 1] += gy1 - gy2
+    sums[lookup[3], 1] += gy2 - gy3
+    sums[lookup[4], 1] += gy3 - gy4
+    sums[lookup[5], 1] += gy4
+
+
+@njit(cache=True, _nrt=False)
 def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, sums, out, row):
     """``concentration_counts`` for five sectors tiling the front: the outer edges
     are +-90 deg, so only the four inner edges are tested per puck."""
@@ -201,22 +224,9 @@ def _counts_tiled(x, y, c, s, edges, lookup, puck_xy, puck_holder, r2, sums, out
         gy4 += f4 * qy
     for k in range(N_SECTORS):
         out[row, OBS_CONC + k] = 0.0
-    out[row, OBS_CONC + lookup[1]] += g0 - g1
-    out[row, OBS_CONC + lookup[2]] += g1 - g2
-    out[row, OBS_CONC + lookup[3]] += g2 - g3
-    out[row, OBS_CONC + lookup[4]] += g3 - g4
-    out[row, OBS_CONC + lookup[5]] += g4
     clear_sums(sums)
-    sums[lookup[1], 0] += gx0 - gx1
-    sums[lookup[2], 0] += gx1 - gx2
-    sums[lookup[3], 0] += gx2 - gx3
-    sums[lookup[4], 0] += gx3 - gx4
-    sums[lookup[5], 0] += gx4
-    sums[lookup[1], 1] += gy0 - gy1
-    sums[lookup[2], 1] += gy1 - gy2
-    sums[lookup[3], 1] += gy2 - gy3
-    sums[lookup[4], 1] += gy3 - gy4
-    sums[lookup[5], 1] += gy4
+    _add_by_edges(lookup, g0, g1, g2, g3, g4, gx0, gx1, gx2, gx3, gx4, gy0, gy1, gy2, gy3, gy4,
+                  sums, out, row)
 
 
 @njit(cache=True, _nrt=False)
@@ -275,17 +285,17 @@ def _list_run(cy, cx0, cx1, sorted_base, row_prefix, listed, n_listed):
 @njit(cache=True, _nrt=False)
 def _count_listed(x, y, c, s, edges, lookup, sorted_xy, listed, n_listed, sums, out, row):
     """Add the pucks ``listed[:n_listed]`` (indices into the cell-ordered positions) to
-    their sectors, for five sectors that tile the front: ``puck_sector``'s arithmetic
-    in one branch-free loop over every puck a reading resolves one by one (a loop per
-    run of cells paid its set-up for one to three pucks). The accumulators are
-    integers, so the order of the pucks does not matter."""
+    their sectors, for five sectors that tile the front, by the brute-force method's
+    arithmetic (``_counts_tiled``: the front test, each inner edge's flag, totals per
+    edge) in one branch-free loop. The accumulators are integers, so the order of the
+    pucks does not matter."""
     e1x, e1y = edges[1, 0], edges[1, 1]
     e2x, e2y = edges[2, 0], edges[2, 1]
     e3x, e3y = edges[3, 0], edges[3, 1]
     e4x, e4y = edges[4, 0], edges[4, 1]
-    n0 = n1 = n2 = n3 = n4 = 0   # pucks that passed m = 0..4 inner edges: sector lookup[m + 1]
-    x0 = x1 = x2 = x3 = x4 = 0
-    y0 = y1 = y2 = y3 = y4 = 0
+    g0 = g1 = g2 = g3 = g4 = 0
+    gx0 = gx1 = gx2 = gx3 = gx4 = 0
+    gy0 = gy1 = gy2 = gy3 = gy4 = 0
     for a in range(n_listed):
         q = np.uint64(listed[a])   # >= 0: no fix-up for negative indices
         px = sorted_xy[q, 0]
@@ -295,45 +305,29 @@ def _count_listed(x, y, c, s, edges, lookup, sorted_xy, listed, n_listed, sums, 
         fx = c * dx + s * dy
         fy = -s * dx + c * dy
         ok = np.int64((fx > 0.0) | ((fx == 0.0) & (fy > 0.0)))
-        m = np.int64(e1x * fy - e1y * fx > 0.0) + np.int64(e2x * fy - e2y * fx > 0.0) \
-            + np.int64(e3x * fy - e3y * fx > 0.0) + np.int64(e4x * fy - e4y * fx > 0.0)
-        b0 = ok & np.int64(m == 0)
-        b1 = ok & np.int64(m == 1)
-        b2 = ok & np.int64(m == 2)
-        b3 = ok & np.int64(m == 3)
-        b4 = ok & np.int64(m == 4)
+        f1 = ok & np.int64(e1x * fy - e1y * fx > 0.0)
+        f2 = ok & np.int64(e2x * fy - e2y * fx > 0.0)
+        f3 = ok & np.int64(e3x * fy - e3y * fx > 0.0)
+        f4 = ok & np.int64(e4x * fy - e4y * fx > 0.0)
         qx = fixed(px)
         qy = fixed(py)
-        n0 += b0
-        n1 += b1
-        n2 += b2
-        n3 += b3
-        n4 += b4
-        x0 += b0 * qx
-        x1 += b1 * qx
-        x2 += b2 * qx
-        x3 += b3 * qx
-        x4 += b4 * qx
-        y0 += b0 * qy
-        y1 += b1 * qy
-        y2 += b2 * qy
-        y3 += b3 * qy
-        y4 += b4 * qy
-    out[row, OBS_CONC + lookup[1]] += n0
-    out[row, OBS_CONC + lookup[2]] += n1
-    out[row, OBS_CONC + lookup[3]] += n2
-    out[row, OBS_CONC + lookup[4]] += n3
-    out[row, OBS_CONC + lookup[5]] += n4
-    sums[lookup[1], 0] += x0
-    sums[lookup[2], 0] += x1
-    sums[lookup[3], 0] += x2
-    sums[lookup[4], 0] += x3
-    sums[lookup[5], 0] += x4
-    sums[lookup[1], 1] += y0
-    sums[lookup[2], 1] += y1
-    sums[lookup[3], 1] += y2
-    sums[lookup[4], 1] += y3
-    sums[lookup[5], 1] += y4
+        g0 += ok
+        g1 += f1
+        g2 += f2
+        g3 += f3
+        g4 += f4
+        gx0 += ok * qx
+        gx1 += f1 * qx
+        gx2 += f2 * qx
+        gx3 += f3 * qx
+        gx4 += f4 * qx
+        gy0 += ok * qy
+        gy1 += f1 * qy
+        gy2 += f2 * qy
+        gy3 += f3 * qy
+        gy4 += f4 * qy
+    _add_by_edges(lookup, g0, g1, g2, g3, g4, gx0, gx1, gx2, gx3, gx4, gy0, gy1, gy2, gy3, gy4,
+                  sums, out, row)
 
 
 @njit(cache=True, _nrt=False)
