@@ -213,78 +213,152 @@ def track_robot(i, wp, robots, cmd):
 _track_robot_inlined = inlined(track_robot)
 
 
-@njit(cache=True, _nrt=False, inline='always')
-def move_all(wp, robots, obst, rgrid, cand, events, status, fresh):
-    """The 'move' stage: exact arcs, clipped before any overlap; path statistics and the
-    start pose and translating time of each move (for the swept gripper) and of the
-    control period so far (for the swept puck-ahead sense). ``fresh``: the first step of
-    a control period (``blocked`` then restarts; it says whether any move of the period
-    was clipped)."""
+@njit(cache=True, _nrt=False)
+def move_robot(i, wp, robots, obst, cand, n_cand, fresh):
+    """Robot i's move against the walls, the obstacles and the candidate robots
+    ``cand[:n_cand]`` at their current poses (the body of ``move_all``); returns 1 if
+    the move was clipped, else 0."""
     R = wp.robot_radius
-    reach = 2.0 * R + 2.0 * wp.v_max * wp.dt
     xy = robots.xy
-    theta = robots.theta
     cs = robots.cs
-    rv = robots.v
-    romega = robots.omega
-    rblocked = robots.blocked
-    path_length = robots.path_length
-    min_clearance = robots.min_clearance
-    start_xy = robots.start_xy
-    start_cs = robots.start_cs
-    move_time = robots.move_time
-    period_xy = robots.period_xy
-    period_cs = robots.period_cs
-    period_move_time = robots.period_move_time
-    circles = obst.circles
-    rects = obst.rects
+    x = xy[i, 0]
+    y = xy[i, 1]
+    x1, y1, th1, frac = clip_move(i, x, y, robots.theta[i], cs[i, 0], cs[i, 1], robots.v[i],
+                                  robots.omega[i], wp.dt, R, wp.width, wp.height,
+                                  obst.circles, obst.rects, xy, cand, n_cand)
+    robots.start_xy[i, 0] = x
+    robots.start_xy[i, 1] = y
+    robots.start_cs[i, 0] = cs[i, 0]
+    robots.start_cs[i, 1] = cs[i, 1]
+    robots.move_time[i] = frac * wp.dt
+    blocked = 1 if frac < 1.0 else 0
+    if fresh:
+        robots.period_xy[i, 0] = x
+        robots.period_xy[i, 1] = y
+        robots.period_cs[i, 0] = cs[i, 0]
+        robots.period_cs[i, 1] = cs[i, 1]
+        robots.period_move_time[i] = 0.0
+        robots.blocked[i] = blocked
+    elif blocked:
+        robots.blocked[i] = 1
+    robots.period_move_time[i] += frac * wp.dt
+    robots.path_length[i] += math.sqrt((x1 - x) * (x1 - x) + (y1 - y) * (y1 - y))
+    xy[i, 0] = x1
+    xy[i, 1] = y1
+    robots.theta[i] = th1
+    cs[i, 0] = math.cos(th1)
+    cs[i, 1] = math.sin(th1)
+    clear = static_clearance(x1, y1, wp.width, wp.height, obst.circles, obst.rects) - R
+    if clear < robots.min_clearance[i]:
+        robots.min_clearance[i] = clear
+    return blocked
+
+
+@njit(cache=True, _nrt=False)
+def move_reach(wp):
+    """Distance between two robots' starts below which their moves of one step can
+    touch: each travels at most v_max dt along its arc."""
+    return 2.0 * wp.robot_radius + 2.0 * wp.v_max * wp.dt
+
+
+@njit(cache=True, _nrt=False)
+def robot_candidates(x, y, reach, rgrid, cand):
+    """The robots of the grid cells within ``reach`` of (x, y) into ``cand``; their count."""
     start = rgrid.start
     items = rgrid.items
     nx = rgrid.shape[0]
-    ny = rgrid.shape[1]
-    cell = rgrid.cell
+    n_cand = 0
+    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, rgrid.cell, nx, rgrid.shape[1])
+    for cy in range(cy0, cy1 + 1):
+        for cx in range(cx0, cx1 + 1):
+            c = cy * nx + cx
+            for a in range(start[c], start[c + 1]):
+                cand[n_cand] = items[a]
+                n_cand += 1
+    return n_cand
+
+
+@njit(cache=True, _nrt=False)
+def reaches_goal(wp, x, y):
+    """A robot at (x, y) is in the scenario's goal disc (if it has one)."""
+    return wp.has_goal != 0.0 and \
+        (x - wp.goal_x) ** 2 + (y - wp.goal_y) ** 2 <= wp.goal_radius ** 2
+
+
+_move_robot_inlined = inlined(move_robot)
+_robot_candidates_inlined = inlined(robot_candidates)
+
+
+@njit(cache=True, _nrt=False, inline='always')
+def move_all(wp, robots, obst, rgrid, cand, events, status, fresh):
+    """The 'move' stage: exact arcs, clipped before any overlap, robot after robot in
+    index order (each against the others' current poses); path statistics and the
+    start pose and translating time of each move (for the swept gripper) and of the
+    control period so far (for the swept puck-ahead sense). ``fresh``: the first step of
+    a control period (``blocked`` then restarts; it says whether any move of the period
+    was clipped). The first robot to end a move in the goal is reported."""
+    reach = move_reach(wp)
+    xy = robots.xy
     for i in range(xy.shape[0]):
-        x = xy[i, 0]
-        y = xy[i, 1]
-        n_cand = 0
-        cx0, cx1, cy0, cy1 = cell_range(x, y, reach, cell, nx, ny)
-        for cy in range(cy0, cy1 + 1):
-            for cx in range(cx0, cx1 + 1):
-                c = cy * nx + cx
-                for a in range(start[c], start[c + 1]):
-                    cand[n_cand] = items[a]
-                    n_cand += 1
-        x1, y1, th1, frac = clip_move(i, x, y, theta[i], cs[i, 0], cs[i, 1], rv[i], romega[i],
-                                      wp.dt, R, wp.width, wp.height, circles, rects, xy, cand,
-                                      n_cand)
-        start_xy[i, 0] = x
-        start_xy[i, 1] = y
-        start_cs[i, 0] = cs[i, 0]
-        start_cs[i, 1] = cs[i, 1]
-        move_time[i] = frac * wp.dt
-        blocked = 1 if frac < 1.0 else 0
-        if fresh:
-            period_xy[i, 0] = x
-            period_xy[i, 1] = y
-            period_cs[i, 0] = cs[i, 0]
-            period_cs[i, 1] = cs[i, 1]
-            period_move_time[i] = 0.0
-            rblocked[i] = blocked
-        elif blocked:
-            rblocked[i] = 1
-        period_move_time[i] += frac * wp.dt
-        events[EVENT_CLIPPED] += blocked
-        path_length[i] += math.sqrt((x1 - x) * (x1 - x) + (y1 - y) * (y1 - y))
-        xy[i, 0] = x1
-        xy[i, 1] = y1
-        theta[i] = th1
-        cs[i, 0] = math.cos(th1)
-        cs[i, 1] = math.sin(th1)
-        clear = static_clearance(x1, y1, wp.width, wp.height, circles, rects) - R
-        if clear < min_clearance[i]:
-            min_clearance[i] = clear
-        if wp.has_goal != 0.0 and status[0] == STATUS_OK and \
-                (x1 - wp.goal_x) ** 2 + (y1 - wp.goal_y) ** 2 <= wp.goal_radius ** 2:
+        n_cand = _robot_candidates_inlined(xy[i, 0], xy[i, 1], reach, rgrid, cand)
+        events[EVENT_CLIPPED] += _move_robot_inlined(i, wp, robots, obst, cand, n_cand,
+                                                     fresh)
+        if status[0] == STATUS_OK and reaches_goal(wp, xy[i, 0], xy[i, 1]):
+            status[0] = STATUS_GOAL
+            status[1] = i
+
+
+@njit(cache=True, _nrt=False)
+def crowded(i, xy, reach, rgrid):
+    """Another robot's centre lies within ``reach`` of robot i's (so their moves of this
+    step may depend on their order)."""
+    x = xy[i, 0]
+    y = xy[i, 1]
+    start = rgrid.start
+    items = rgrid.items
+    nx = rgrid.shape[0]
+    lim2 = reach * reach
+    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, rgrid.cell, nx, rgrid.shape[1])
+    for cy in range(cy0, cy1 + 1):
+        for cx in range(cx0, cx1 + 1):
+            c = cy * nx + cx
+            for a in range(start[c], start[c + 1]):
+                j = items[a]
+                if j != i and (x - xy[j, 0]) ** 2 + (y - xy[j, 1]) ** 2 <= lim2:
+                    return True
+    return False
+
+
+@njit(cache=True, _nrt=False, parallel=True)
+def move_all_threads(wp, robots, obst, rgrid, cand, is_crowded, clipped, events, status,
+                     fresh):
+    """``move_all`` with the robots that no other robot can touch in this step moved in
+    parallel, the others after them in index order.
+
+    A robot with no other robot's centre within ``move_reach`` of its own has no
+    candidate its move could touch, and none whose move could touch it, wherever the
+    others are in their own moves: it moves on walls and obstacles alone, and so do
+    they on it. The crowded robots then move in index order against each other's current
+    poses, as in ``move_all``; the ones moved before are out of their reach. So every
+    pose equals the one-thread stage's bit for bit, and so does the first robot found in
+    the goal (each robot's end pose is tested in index order, as there). The flags are
+    found first, in a loop that only reads the poses; ``clipped`` holds each robot's
+    clipped flag of this move.
+    """
+    reach = move_reach(wp)
+    xy = robots.xy
+    n = xy.shape[0]
+    for i in prange(n):
+        is_crowded[i] = crowded(np.int64(i), xy, reach, rgrid)
+    for i in prange(n):
+        if is_crowded[i] == 0:
+            clipped[i] = move_robot(np.int64(i), wp, robots, obst, cand, 0, fresh)
+    for i in range(n):
+        if is_crowded[i] != 0:
+            n_cand = robot_candidates(xy[i, 0], xy[i, 1], reach, rgrid, cand)
+            clipped[i] = move_robot(i, wp, robots, obst, cand, n_cand, fresh)
+        events[EVENT_CLIPPED] += clipped[i]
+        if status[0] == STATUS_OK and reaches_goal(wp, xy[i, 0], xy[i, 1]):
             status[0] = STATUS_GOAL
             status[1] = i
 
@@ -357,6 +431,8 @@ class ThreadScratch(NamedTuple):
     conc_spans: np.ndarray   # (T, B, 3) int64
     conc_sums: np.ndarray    # (T, 5, 2) int64
     faults: np.ndarray       # (n,) int64, fault code of each robot's last command
+    crowded: np.ndarray      # (n,) int64, another robot within reach of its move
+    clipped: np.ndarray      # (n,) int64, its move was clipped
 
 
 def make_thread_scratch(threads: int, scratch: Scratch) -> ThreadScratch:
@@ -365,7 +441,7 @@ def make_thread_scratch(threads: int, scratch: Scratch) -> ThreadScratch:
         return np.zeros((threads,) + a.shape, a.dtype)
     return ThreadScratch(rows(scratch.ws), rows(scratch.near), rows(scratch.conc_dirs),
                          rows(scratch.conc_spans), rows(scratch.conc_sums),
-                         np.zeros(scratch.obs.shape[0], np.int64))
+                         *(np.zeros(scratch.obs.shape[0], np.int64) for _ in range(3)))
 
 
 @njit(cache=True, _nrt=False, parallel=True)
@@ -383,7 +459,8 @@ def decide_all_threads(decide, step, seed, wp, obs, memory, cparams, cmd, faults
 def _advance_threads_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rgrid,
                         scratch, memory, cparams, mask_ones, tscratch):
     """``_advance_py`` with the per-robot stages (sense, decide and its check, track) run
-    over robots in parallel; move and grip stay in index order.
+    over robots in parallel, and the moves of robots that no other robot can touch in
+    the step (``move_all_threads``); the other moves and the grip stay in index order.
 
     Every parallel stage reads the world and writes only robot i's own rows (and its
     thread's scratch), so a run equals the one-thread run bit for bit. A fault is that
@@ -421,7 +498,8 @@ def _advance_threads_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, p
                     status[3] = step
                     return done
             track_all_threads(wp, robots, cmd)
-        move_all(wp, robots, obst, rgrid, scratch.cand, scratch.events, status, tick)
+        move_all_threads(wp, robots, obst, rgrid, scratch.cand, tscratch.crowded,
+                         tscratch.clipped, scratch.events, status, tick)
         grip_all(wp, robots, pucks, obst, pgrid, cmd, scratch.events, scratch.near,
                  scratch.settle, tick)
         done += 1

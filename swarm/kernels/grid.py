@@ -20,7 +20,7 @@ clamped to the border cells, so a query never misses an item.
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from swarm.kernels.fixed import fixed
 from swarm.scenario import PUCK_GRID_MIN_CELLS
@@ -281,6 +281,57 @@ def puck_grid_sort(counts, items, shape, row_prefix, puck_xy, sorted_xy, sorted_
                 sorted_cum[pos + 1, 1] = sorted_cum[pos, 1] + fixed(puck_xy[q, 1])
                 pos += 1
     sorted_base[ny] = pos
+    sorted_at[0] = shape[3]
+
+
+@njit(cache=True, _nrt=False, parallel=True)
+def puck_grid_sort_threads(counts, items, shape, row_prefix, puck_xy, sorted_xy, sorted_base,
+                           sorted_at, sorted_cum):
+    """``puck_grid_sort`` over the rows in parallel, with the same result bit for bit.
+
+    Each row's pucks are copied with running sums from zero; each row's last sum then
+    becomes a total from the start (in row order: the rows' totals), and the row's other
+    sums are shifted by the total before the row. The sums are integers, so their order
+    does not change them.
+    """
+    if sorted_at[0] == shape[3]:
+        return
+    nx = shape[0]
+    ny = shape[1]
+    pos = 0
+    for cy in range(ny):
+        sorted_base[cy] = pos
+        pos += row_prefix[cy, nx]
+    sorted_base[ny] = pos
+    sorted_cum[0, 0] = 0
+    sorted_cum[0, 1] = 0
+    for cy in prange(ny):
+        a = sorted_base[cy]
+        sx = 0
+        sy = 0
+        for cx in range(nx):
+            cc = cy * nx + cx
+            for k in range(counts[cc]):
+                q = items[cc, k]
+                sorted_xy[a, 0] = puck_xy[q, 0]
+                sorted_xy[a, 1] = puck_xy[q, 1]
+                sx += fixed(puck_xy[q, 0])
+                sy += fixed(puck_xy[q, 1])
+                a += 1
+                sorted_cum[a, 0] = sx
+                sorted_cum[a, 1] = sy
+    for cy in range(ny):              # entry sorted_base[cy] is a total from the start
+        a = sorted_base[cy]
+        b = sorted_base[cy + 1]
+        if b > a:
+            sorted_cum[b, 0] += sorted_cum[a, 0]
+            sorted_cum[b, 1] += sorted_cum[a, 1]
+    for cy in prange(ny):             # reads only the row ends, writes only the rest
+        a = sorted_base[cy]
+        b = sorted_base[cy + 1]
+        for e in range(a + 1, b):
+            sorted_cum[e, 0] += sorted_cum[a, 0]
+            sorted_cum[e, 1] += sorted_cum[a, 1]
     sorted_at[0] = shape[3]
 
 

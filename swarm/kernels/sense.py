@@ -51,7 +51,7 @@ from swarm.kernels.conc import (
     concentration_counts_grid,
     concentration_counts_near,
 )
-from swarm.kernels.grid import cell_range, puck_grid_sort, pucks_around
+from swarm.kernels.grid import cell_range, puck_grid_sort, puck_grid_sort_threads, pucks_around
 from swarm.kernels.inlining import inlined
 from swarm.kernels.kinematics import (
     path_bound,
@@ -318,12 +318,13 @@ def sense_all_threads(step, wp, sector_geom, edges, lookup, robots, pucks, obst,
 
     Robot i reads the world and writes only ``obs[i]`` and its thread's scratch, so
     the rows equal ``sense_all``'s bit for bit. The cell-ordered puck copy of the grid
-    concentration method (shared) is refreshed before the robots, not by the first
-    robot that needs it.
+    concentration method (shared) is refreshed before the robots (its rows in
+    parallel), not by the first robot that needs it.
     """
     if pgrid.sorted_xy.shape[0] == pucks.xy.shape[0] and pucks.xy.shape[0] > 0:
-        puck_grid_sort(pgrid.counts, pgrid.items, pgrid.shape, pgrid.row_prefix, pucks.xy,
-                       pgrid.sorted_xy, pgrid.sorted_base, pgrid.sorted_at, pgrid.sorted_cum)
+        puck_grid_sort_threads(pgrid.counts, pgrid.items, pgrid.shape, pgrid.row_prefix,
+                               pucks.xy, pgrid.sorted_xy, pgrid.sorted_base, pgrid.sorted_at,
+                               pgrid.sorted_cum)
     for i in prange(robots.xy.shape[0]):
         t = get_thread_id()
         sense_robot(np.int64(i), step, wp, sector_geom, edges, lookup, robots, pucks, obst,
