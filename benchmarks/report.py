@@ -223,7 +223,8 @@ pucks in range, not the arena. That is a different sensor from the chapter's who
 detector, offered for large arenas; the studies use the whole arena.
 
 Threads (`engine.threads`, default 1): sense, decide and track run over robots in parallel,
-move and grip in index order, with results bit-identical to one thread (docs/engine.md).
+and so do the moves of the robots no other robot can touch in the step; the other moves and
+the grip run in index order, with results bit-identical to one thread (docs/engine.md).
 
 ## Studies and other packages
 

@@ -287,6 +287,7 @@ def reaches_goal(wp, x, y):
 
 _move_robot_inlined = inlined(move_robot)
 _robot_candidates_inlined = inlined(robot_candidates)
+_reaches_goal_inlined = inlined(reaches_goal)
 
 
 @njit(cache=True, _nrt=False, inline='always')
@@ -303,7 +304,8 @@ def move_all(wp, robots, obst, rgrid, cand, events, status, fresh):
         n_cand = _robot_candidates_inlined(xy[i, 0], xy[i, 1], reach, rgrid, cand)
         events[EVENT_CLIPPED] += _move_robot_inlined(i, wp, robots, obst, cand, n_cand,
                                                      fresh)
-        if status[0] == STATUS_OK and reaches_goal(wp, xy[i, 0], xy[i, 1]):
+        if wp.has_goal != 0.0 and status[0] == STATUS_OK and \
+                _reaches_goal_inlined(wp, xy[i, 0], xy[i, 1]):
             status[0] = STATUS_GOAL
             status[1] = i
 
