@@ -31,7 +31,8 @@ def stage_table(stages: dict) -> str:
 
 
 def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
-               cost: dict | None = None, ab_physics: dict | None = None) -> str:
+               cost: dict | None = None, ab_physics: dict | None = None,
+               ab_threads: dict | None = None) -> str:
     """The sections measured by the current benchmarks (engine peers, stages, threads)."""
     pe = engine.get("peers")
     m = engine["machine"]
@@ -62,6 +63,13 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
                 f"(target 1.6x; load average {t['load_average'][0]:.1f} on "
                 f"{m.get('cpus')} cores); final states identical: {t['same_final_state']}.",
                 ""]
+    if ab_threads:
+        a = ab_threads
+        out += [f"The same measure, the engine before and after a change alternating in fresh "
+                f"processes (`bench_ab_threads.json`, {len(a['rounds']) // 2} rounds each; "
+                f"{a['machine_state']}): **{a['speedup_median_after']:.2f}x** after, "
+                f"{a['speedup_median_before']:.2f}x before (medians); final states "
+                f"identical: {a['same_final_state']}. {a['what']}.", ""]
     if pe:
         npy, py = pe["numpy"], pe["python_loop"]
         out += ["## Peers, same scenario, seeds and steps, one run (`bench_engine.json`)", "",
@@ -321,7 +329,7 @@ def main() -> None:
     opt = lambda name: load(name) if (HERE / name).exists() else None  # noqa: E731
     new = render_new(load("bench_engine.json"), load("bench_stages.json"), opt("bench_ab.json"),
                      load("bench_controllers.json"), opt("bench_cost_ratio.json"),
-                     opt("bench_ab_physics.json"))
+                     opt("bench_ab_physics.json"), opt("bench_ab_threads.json"))
     at = text.index("## Scale")
     text = text[:at] + new + "\n" + text[at:]
     if (HERE / "bench_python.json").exists():
