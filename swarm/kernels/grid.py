@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 from swarm.kernels.fixed import fixed
+from swarm.kernels.inlining import inlined
 from swarm.scenario import PUCK_GRID_MIN_CELLS
 
 
@@ -253,6 +254,27 @@ def pucks_around(x, y, reach, g_extra, g_counts, g_items, g_shape, g_cell, out):
 
 
 @njit(cache=True, _nrt=False)
+def _sort_row(cy, nx, counts, items, puck_xy, pos, sx, sy, sorted_xy, sorted_cum):
+    """Row cy's pucks in cell order into ``sorted_xy`` from entry ``pos``, their running
+    fixed-point sums from (sx, sy) into ``sorted_cum``; returns the next entry and sums."""
+    for cx in range(nx):
+        cc = cy * nx + cx
+        for k in range(counts[cc]):
+            q = items[cc, k]
+            sorted_xy[pos, 0] = puck_xy[q, 0]
+            sorted_xy[pos, 1] = puck_xy[q, 1]
+            sx += fixed(puck_xy[q, 0])
+            sy += fixed(puck_xy[q, 1])
+            pos += 1
+            sorted_cum[pos, 0] = sx
+            sorted_cum[pos, 1] = sy
+    return pos, sx, sy
+
+
+_sort_row_inlined = inlined(_sort_row)
+
+
+@njit(cache=True, _nrt=False)
 def puck_grid_sort(counts, items, shape, row_prefix, puck_xy, sorted_xy, sorted_base,
                    sorted_at, sorted_cum):
     """Refresh the cell-ordered positions and their running fixed-point sums if the grid
@@ -267,19 +289,14 @@ def puck_grid_sort(counts, items, shape, row_prefix, puck_xy, sorted_xy, sorted_
     nx = shape[0]
     ny = shape[1]
     pos = 0
+    sx = 0
+    sy = 0
     sorted_cum[0, 0] = 0
     sorted_cum[0, 1] = 0
     for cy in range(ny):
         sorted_base[cy] = pos
-        for cx in range(nx):
-            cc = cy * nx + cx
-            for i in range(counts[cc]):
-                q = items[cc, i]
-                sorted_xy[pos, 0] = puck_xy[q, 0]
-                sorted_xy[pos, 1] = puck_xy[q, 1]
-                sorted_cum[pos + 1, 0] = sorted_cum[pos, 0] + fixed(puck_xy[q, 0])
-                sorted_cum[pos + 1, 1] = sorted_cum[pos, 1] + fixed(puck_xy[q, 1])
-                pos += 1
+        pos, sx, sy = _sort_row_inlined(cy, nx, counts, items, puck_xy, pos, sx, sy,
+                                        sorted_xy, sorted_cum)
     sorted_base[ny] = pos
     sorted_at[0] = shape[3]
 
@@ -306,20 +323,8 @@ def puck_grid_sort_threads(counts, items, shape, row_prefix, puck_xy, sorted_xy,
     sorted_cum[0, 0] = 0
     sorted_cum[0, 1] = 0
     for cy in prange(ny):
-        a = sorted_base[cy]
-        sx = 0
-        sy = 0
-        for cx in range(nx):
-            cc = cy * nx + cx
-            for k in range(counts[cc]):
-                q = items[cc, k]
-                sorted_xy[a, 0] = puck_xy[q, 0]
-                sorted_xy[a, 1] = puck_xy[q, 1]
-                sx += fixed(puck_xy[q, 0])
-                sy += fixed(puck_xy[q, 1])
-                a += 1
-                sorted_cum[a, 0] = sx
-                sorted_cum[a, 1] = sy
+        _sort_row(cy, nx, counts, items, puck_xy, sorted_base[cy], 0, 0, sorted_xy,
+                  sorted_cum)
     for cy in range(ny):              # entry sorted_base[cy] is a total from the start
         a = sorted_base[cy]
         b = sorted_base[cy + 1]
