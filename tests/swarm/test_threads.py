@@ -103,7 +103,10 @@ def test_threads_out_of_range_is_refused_naming_the_field(value):
 
 # ---- the threaded move ---------------------------------------------------------------
 
-def _move_both_ways(w, threads: int = 2):
+THREADS = min(2, numba.config.NUMBA_NUM_THREADS)   # numba refuses more than it started
+
+
+def _move_both_ways(w, threads: int = THREADS):
     """The robots' arrays, events and status after one move stage with one thread and
     with ``threads``, from the same start, and the threaded stage's crowded flags."""
     out = []
@@ -206,7 +209,7 @@ def test_the_threaded_puck_sort_equals_the_one_thread_sort():
     for fn in (puck_grid_sort, puck_grid_sort_threads):
         parts = [a.copy() for a in (g.sorted_xy, g.sorted_base, g.sorted_at, g.sorted_cum)]
         parts[2][0] = -1                                   # not sorted yet
-        numba.set_num_threads(2)
+        numba.set_num_threads(THREADS)
         try:
             fn(g.counts, g.items, g.shape, g.row_prefix, w.pucks.xy, *parts)
         finally:
