@@ -424,8 +424,9 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
 
 
 class ThreadScratch(NamedTuple):
-    """Per-thread buffers of the threaded loop (leading axis: one row per thread), and one
-    fault code per robot; allocated once by ``swarm.run`` when ``engine.threads`` > 1."""
+    """Per-thread buffers of the threaded loop (leading axis: one row per thread), and per
+    robot a fault code and the threaded move's two flags; allocated once by ``swarm.run``
+    when ``engine.threads`` > 1."""
 
     ws: np.ndarray           # (T, 5, 6)
     near: np.ndarray         # (T, p) int32
