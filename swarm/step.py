@@ -304,8 +304,7 @@ def move_all(wp, robots, obst, rgrid, cand, events, status, fresh):
         n_cand = _robot_candidates_inlined(xy[i, 0], xy[i, 1], reach, rgrid, cand)
         events[EVENT_CLIPPED] += _move_robot_inlined(i, wp, robots, obst, cand, n_cand,
                                                      fresh)
-        if wp.has_goal != 0.0 and status[0] == STATUS_OK and \
-                _reaches_goal_inlined(wp, xy[i, 0], xy[i, 1]):
+        if _reaches_goal_inlined(wp, xy[i, 0], xy[i, 1]) and status[0] == STATUS_OK:
             status[0] = STATUS_GOAL
             status[1] = i
 
@@ -360,7 +359,7 @@ def move_all_threads(wp, robots, obst, rgrid, cand, is_crowded, clipped, events,
             n_cand = robot_candidates(xy[i, 0], xy[i, 1], reach, rgrid, cand)
             clipped[i] = move_robot(i, wp, robots, obst, cand, n_cand, fresh)
         events[EVENT_CLIPPED] += clipped[i]
-        if status[0] == STATUS_OK and reaches_goal(wp, xy[i, 0], xy[i, 1]):
+        if reaches_goal(wp, xy[i, 0], xy[i, 1]) and status[0] == STATUS_OK:
             status[0] = STATUS_GOAL
             status[1] = i
 

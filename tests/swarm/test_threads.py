@@ -15,6 +15,7 @@ import swarm
 from controllers.api import DECIDE_SIG, Controller
 from swarm.kernels.fixed import FIX_SCALE
 from swarm.kernels.grid import puck_grid_sort, puck_grid_sort_threads
+from swarm.kernels.grip import EVENT_CLIPPED
 from swarm.parallel import map_tasks
 from swarm.record import ARRAY_FIELDS
 from swarm.step import STATUS_GOAL, build_robot_grid, move_all, move_all_threads, move_reach
@@ -159,7 +160,7 @@ def test_the_threaded_move_keeps_the_order_where_robots_can_touch():
     assert t_rb.xy[4, 0] == pytest.approx(1.5 - R, abs=1e-6)
     assert t_rb.xy[5, 0] == pytest.approx(0.905, abs=1e-6)
     assert t_rb.xy[6, 0] == pytest.approx(0.9 + 2 * R + 0.005 + step, abs=1e-12)
-    assert t_ev[2] == 3
+    assert t_ev[EVENT_CLIPPED] == 3
 
 
 def test_the_threaded_move_matches_one_thread_in_a_crowd():
@@ -177,7 +178,7 @@ def test_the_threaded_move_matches_one_thread_in_a_crowd():
     w.robots.v[:] = rng.uniform(-1, 1, n) * w.wp.v_max
     w.robots.omega[:] = rng.uniform(-1, 1, n) * w.wp.omega_max
     (s_rb, s_ev, s_st, _), (t_rb, t_ev, t_st, flags) = _move_both_ways(w)
-    assert 0 < flags.sum() < n and s_ev[2] > 0
+    assert 0 < flags.sum() < n and s_ev[EVENT_CLIPPED] > 0
     for f in s_rb._fields:
         assert np.array_equal(getattr(s_rb, f), getattr(t_rb, f)), f
     assert np.array_equal(s_ev, t_ev)
