@@ -88,8 +88,8 @@ class RandomWalkNumpy(BatchController):
         theta = obs[:, OBS_THETA]
         phase = memory[:, mo.MEM_PHASE]      # views: writes go to memory
         target = memory[:, mo.MEM_TARGET]
-        first = np.isnan(target)
-        if np.count_nonzero(first):          # begin: cruise along the current heading
+        if np.isnan(np.add.reduce(target)):  # begin (a NaN target): cruise along the heading
+            first = np.isnan(target)
             phase[first] = mo.PHASE_CRUISE
             target[first] = wrap_angle(theta[first])
             memory[first, _MEM_NEXT] = step + c.wander_steps
@@ -101,19 +101,17 @@ class RandomWalkNumpy(BatchController):
         put_down = obs[:, OBS_GRIP_EVENT] > 0.0                     # mo.should_put_down
         if obs[0, OBS_GRIP_MODE] == 0.0:   # the gripper mode is the world's, one for all
             put_down |= holding & (obs[:, OBS_PUCK_AHEAD] > 0.0)
-        free = cruising > put_down                                  # cruising, not putting down
-        event = free & (obstacle | (memory[:, _MEM_NEXT] <= step))  # rule 1 or rule 4
-        event |= put_down
+        event = cruising & (obstacle | (memory[:, _MEM_NEXT] <= step))  # rule 1 or rule 4
+        event |= put_down                                               # rule 3 before them
         drawn = event.nonzero()[0]
         dropping = self._rules(memory, obs, c, seed, step, drawn, put_down[drawn],
                                obstacle[drawn]) if drawn.size else drawn
         # rule 2: ready to scoop while cruising with an empty gripper (rule 3's robots
-        # now back off, so they keep; then they drop)
-        grip = np.where(np.greater(phase == mo.PHASE_CRUISE, holding), GRIP_PICK, GRIP_KEEP)
+        # now back off, so they keep; then they drop): True and False are GRIP_PICK, GRIP_KEEP
+        out[:, CMD_GRIP] = np.greater(phase == mo.PHASE_CRUISE, holding)
         if dropping.size:
-            grip[dropping] = GRIP_DROP
+            out[dropping, CMD_GRIP] = GRIP_DROP
         self._act(memory, theta, c, out)
-        out[:, CMD_GRIP] = grip
 
     @staticmethod
     def _rules(memory: np.ndarray, obs: np.ndarray, c: Any, seed: int, step: int,
@@ -172,7 +170,7 @@ class RandomWalkNumpy(BatchController):
             done = back[~going]                      # backed off: turn to the heading chosen
             if done.size:
                 phase[done] = mo.PHASE_TURN
-                target[done] = wrap_angle(memory[done, mo.MEM_AFTER])
+                target[done] = memory[done, mo.MEM_AFTER]   # stored wrapped
         turn = (phase == mo.PHASE_TURN).nonzero()[0]
         if turn.size:
             err = wrap_angle(target[turn] - theta[turn])
@@ -191,6 +189,7 @@ class RandomWalkNumpy(BatchController):
 
 
 _DRAWS = np.arange(5)[None, :]   # random_walk's draws 0-4 at one step
+assert (GRIP_KEEP, GRIP_PICK) == (0.0, 1.0)   # rule 2's grip written as a boolean
 _ONES5 = np.ones(5)
 _VELOCITY_SLOTS = np.array([CMD_MODE, CMD_V, CMD_OMEGA])
 _MODE_V_SLOTS = _VELOCITY_SLOTS[:2]

@@ -83,105 +83,41 @@ def derive_seeds(root_seed: int, n: int) -> list[int]:
             for i in range(n)]
 
 
-# ---- the same draws over arrays, in NumPy (batch controllers) --------------------------
-_MASK64 = (1 << 64) - 1
+# ---- the same draws over arrays (batch controllers) ------------------------------------
+
+@njit(cache=True, _nrt=False)
+def _uniform_outer(seed, stream, robot, step, draw, out):
+    """out[i, k] = uniform(seed, stream, robot[i], step, draw[k])."""
+    for i in range(robot.size):
+        for k in range(draw.size):
+            out[i, k] = uniform(seed, stream, robot[i], step, draw[k])
 
 
-def _mix_int(z: int) -> int:
-    """``_mix`` on a Python int (exact, modulo 2**64)."""
-    z = ((z ^ (z >> 30)) * int(_M1)) & _MASK64
-    z = ((z ^ (z >> 27)) * int(_M2)) & _MASK64
-    return z ^ (z >> 31)
+@njit(cache=True, _nrt=False)
+def _uniform_pairs(seed, stream, robot, step, draw, out):
+    """out[i] = uniform(seed, stream, robot[i], step, draw[i])."""
+    for i in range(robot.size):
+        out[i] = uniform(seed, stream, robot[i], step, draw[i])
 
 
-# 0-d uint64 constants: NumPy combines them with uint64 arrays faster than scalars
-_A30, _A27, _A31, _A11 = (np.array(k, np.uint64) for k in (30, 27, 31, 11))
-_AM1, _AM2 = np.array(_M1), np.array(_M2)
-
-
-def _mix_array(z: np.ndarray) -> np.ndarray:
-    """``_mix`` in place on a uint64 array (NumPy's uint64 products wrap modulo 2**64)."""
-    t = np.right_shift(z, _A30)
-    z ^= t
-    z *= _AM1
-    np.right_shift(z, _A27, out=t)
-    z ^= t
-    z *= _AM2
-    np.right_shift(z, _A31, out=t)
-    z ^= t
-    return z
-
-
-_PREFIX_CACHE: dict[tuple[int, int], np.ndarray] = {}
-_PREFIX_CACHE_SIZE = 16   # (seed, stream) pairs kept: a run uses one or a few
-
-
-def _robot_prefix(seed: int, stream: int, n_robots: int) -> np.ndarray:
-    """The first three rounds of ``hash64`` (seed, stream, robot) for robots -1 .. n-1
-    (entry r + 1): they do not depend on the step, so they are computed once per seed."""
-    key = (seed, stream)
-    cached = _PREFIX_CACHE.get(key)
-    if cached is not None and cached.size >= n_robots + 1:
-        return cached
-    z = _mix_int((seed + int(_GOLDEN)) & _MASK64)
-    z = _mix_int(z ^ ((stream + int(_GOLDEN)) & _MASK64))
-    n = max(n_robots, 2 * (cached.size - 1) if cached is not None else 0)
-    r = np.arange(n + 1, dtype=np.uint64)           # robot + 1 for robots -1 .. n-1
-    r *= _GOLDEN
-    r ^= np.uint64(z)
-    prefix = _mix_array(r)
-    if len(_PREFIX_CACHE) >= _PREFIX_CACHE_SIZE:
-        _PREFIX_CACHE.pop(next(iter(_PREFIX_CACHE)))
-    _PREFIX_CACHE[key] = prefix
-    return prefix
-
-
-_DRAW_CACHE: dict[tuple, np.ndarray] = {}
-
-
-def _draw_term(draw: np.ndarray) -> np.ndarray:
-    """(draw + 1) * M2 of the last round of ``hash64``; a controller asks for the same few
-    draw arrays every step, so they are kept."""
-    key = (draw.shape, draw.tobytes())
-    d = _DRAW_CACHE.get(key)
-    if d is None:
-        if draw.ndim == 0:
-            d = np.array(((int(draw) + 1) * int(_M2)) & _MASK64, np.uint64)
-        else:
-            d = draw.astype(np.uint64) + np.uint64(1)
-            d *= _AM2
-        if len(_DRAW_CACHE) >= 64:
-            _DRAW_CACHE.clear()
-        _DRAW_CACHE[key] = d
-    return d
-
-
-def hash64_array(seed: int, stream: int, robot: np.ndarray, step: int,
-                 draw: np.ndarray | int) -> np.ndarray:
-    """``hash64`` of every robot index in ``robot`` (any shape, integers >= -1) at one
-    step, broadcast against ``draw``: element for element the value the compiled
-    ``hash64(seed, stream, robot, step, draw)`` returns (tested)."""
+def uniform_array(seed: int, stream: int, robot: np.ndarray | int, step: int,
+                  draw: np.ndarray | int) -> np.ndarray:
+    """``uniform`` over arrays: the draw of every robot index in ``robot`` (any shape,
+    integers >= -1) at one step, broadcast against ``draw``, each element the float64
+    the compiled ``uniform(seed, stream, robot, step, draw)`` returns (it is that
+    function, in one compiled loop: a batch controller's draws cost a few microseconds
+    a step, where NumPy's twenty-odd operations over uint64 arrays cost ten times that)."""
     robot = np.asarray(robot, dtype=np.int64)
     draw = np.asarray(draw, dtype=np.int64)
-    scalar_robot = robot.ndim == 0
-    if scalar_robot:   # 0-d arithmetic would warn on the intended wrap-around
-        robot = robot.reshape(1)
-    prefix = _PREFIX_CACHE.get((int(seed), int(stream)))
-    try:
-        r = prefix[robot + 1]                     # a copy: fancy indexing
-    except (TypeError, IndexError):               # none yet, or too few robots
-        prefix = _robot_prefix(int(seed), int(stream), int(robot.max(initial=-1)) + 1)
-        r = prefix[robot + 1]
-    r ^= np.array((int(step) + 1 + int(_M1)) & _MASK64, np.uint64)
-    r = _mix_array(r)
-    z = _mix_array(r ^ _draw_term(draw))
-    return z.reshape(draw.shape) if scalar_robot else z   # the shape robot x draw broadcast to
-
-
-def uniform_array(seed: int, stream: int, robot: np.ndarray, step: int,
-                  draw: np.ndarray | int) -> np.ndarray:
-    """``uniform`` over arrays: float64 draws in [0, 1), equal bit for bit to the
-    compiled ``uniform(seed, stream, robot, step, draw)`` of each element."""
-    z = hash64_array(seed, stream, robot, step, draw)
-    z >>= _A11
-    return z.astype(np.float64) * _INV_2_53
+    seed, stream, step = int(seed), int(stream), int(step)
+    r_shape, d_shape = robot.shape, draw.shape
+    if draw.ndim == 0 or (robot.ndim == 2 and r_shape[1] == 1 and draw.ndim == 2
+                          and d_shape[0] == 1):
+        # the common shapes: one draw per robot, or robots (k, 1) against draws (1, m)
+        out = np.empty((robot.size, draw.size))
+        _uniform_outer(seed, stream, robot.ravel(), step, draw.ravel(), out)
+        return out.reshape(np.broadcast_shapes(r_shape, d_shape))
+    robot, draw = np.broadcast_arrays(robot, draw)
+    out = np.empty(robot.shape)
+    _uniform_pairs(seed, stream, robot.ravel(), step, draw.ravel(), out.reshape(-1))
+    return out

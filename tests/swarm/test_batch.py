@@ -34,6 +34,13 @@ def test_uniform_array_equals_the_compiled_draws_element_for_element(seed, strea
         assert np.array_equal(rng.uniform_array(seed, stream, robots[::-1], step, 3),
                               want[::-1, 3])
         assert rng.uniform_array(seed, stream, 2, step, 4) == want[3, 4]
+        # arrays of one shape pair up element for element; a 0-d robot spans the draws;
+        # a 2-d array of robots against one draw keeps its shape
+        assert np.array_equal(rng.uniform_array(seed, stream, robots, step, draws),
+                              np.diag(want))
+        assert np.array_equal(rng.uniform_array(seed, stream, 17, step, draws), want[4])
+        assert np.array_equal(rng.uniform_array(seed, stream, robots.reshape(2, 3), step, 1),
+                              want[:, 1].reshape(2, 3))
 
 
 def test_uniform_array_draws_stay_in_the_unit_interval_and_look_uniform():
