@@ -3,7 +3,7 @@ on the source lines of the numba code they fell in.
 
     python benchmarks/profile_lines.py                                   # canonical, random_walk
     python benchmarks/profile_lines.py --controller immune_amygdala_advisor --seconds 30
-    python benchmarks/profile_lines.py --robots 1000 --out /tmp/profile.json
+    python benchmarks/profile_lines.py --robots 10000 --set time.limit_s=30 --out /tmp/p.json
 
 A developer's tool beside ``bench_stages`` (which times whole stages): it needs Linux
 ``perf`` (sampling the CPU clock, so it works in VMs without hardware counters) and
@@ -77,7 +77,9 @@ def child(args: argparse.Namespace, workdir: Path) -> None:
 
     scenario = swarm.canonical_scenario() if args.robots == 0 else \
         swarm.constant_density_scenario(args.robots)
-    swarm.run(swarm.apply_overrides(scenario, ["time.limit_s=60"]), args.controller, seed=0)
+    scenario = swarm.apply_overrides(scenario, args.set)
+    warm = min(60.0, scenario.time.limit_s)
+    swarm.run(swarm.apply_overrides(scenario, [f"time.limit_s={warm}"]), args.controller, seed=0)
     if args.warm_only:
         return
     runs, t0 = 0, time.perf_counter()
@@ -225,6 +227,8 @@ def main() -> None:
     ap.add_argument("--controller", default="random_walk")
     ap.add_argument("--robots", type=int, default=0,
                     help="0: the canonical scenario; else that many robots at its density")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scenario override, e.g. time.limit_s=30 (repeatable)")
     ap.add_argument("--seconds", type=float, default=20.0, help="profiled run time")
     ap.add_argument("--frequency", type=int, default=4999, help="samples per second")
     ap.add_argument("--top", type=int, default=40)
@@ -244,14 +248,14 @@ def main() -> None:
         work = Path(tmp)
         base = [sys.executable, __file__, "--child", "--workdir", str(work),
                 "--controller", args.controller, "--robots", str(args.robots),
-                "--seconds", str(args.seconds)]
+                "--seconds", str(args.seconds)] + [f"--set={kv}" for kv in args.set]
         subprocess.run(base + ["--warm-only"], env=env, check=True)   # fills the debug cache
         data = work / "perf.data"
         subprocess.run(["perf", "record", "-q", "-e", "cpu-clock", "-F", str(args.frequency),
                         "-o", str(data), "--"] + base, env=env, check=True)
         meta = json.loads((work / "libs.json").read_text())
         result = attribute(data, meta["libs"])
-    result.update(controller=args.controller, robots=args.robots or "canonical",
+    result.update(controller=args.controller, robots=args.robots or "canonical", set=args.set,
                   seconds=args.seconds, runs=meta["runs"],
                   command="python benchmarks/profile_lines.py " + " ".join(sys.argv[1:]))
     report(result, args.top)
