@@ -25,7 +25,9 @@ line's share is known to about sqrt(count) samples, and an expensive instruction
 can land on the one after it; lines of inlined code keep their own file and line. Time
 in the C library (``exp``, ``sincos``, ``atan2``) called from compiled code is listed
 apart, by symbol. Built with line tables the code is the same optimised code (numba
-keeps its optimisation level), so the shares are those of an ordinary run.
+keeps its optimisation level), so the shares are those of an ordinary run. The debug
+cache (``swarm-profile-lines-cache`` in the temporary directory) may be deleted at any
+time; it is rebuilt on the next profile.
 """
 
 from __future__ import annotations
@@ -251,8 +253,11 @@ def main() -> None:
                 "--seconds", str(args.seconds)] + [f"--set={kv}" for kv in args.set]
         subprocess.run(base + ["--warm-only"], env=env, check=True)   # fills the debug cache
         data = work / "perf.data"
-        subprocess.run(["perf", "record", "-q", "-e", "cpu-clock", "-F", str(args.frequency),
-                        "-o", str(data), "--"] + base, env=env, check=True)
+        rec = subprocess.run(["perf", "record", "-q", "-e", "cpu-clock", "-F",
+                              str(args.frequency), "-o", str(data), "--"] + base, env=env)
+        if rec.returncode != 0 or not (work / "libs.json").exists():
+            sys.exit("perf record failed: sampling needs kernel.perf_event_paranoid <= 2 "
+                     "for one's own processes (or root); see `perf record` above")
         meta = json.loads((work / "libs.json").read_text())
         result = attribute(data, meta["libs"])
     result.update(controller=args.controller, robots=args.robots or "canonical", set=args.set,
