@@ -181,15 +181,15 @@ def attribute(perf_data: Path, libs: list[dict]) -> dict:
         by_object[ranges[k][2]].append((offset, n))
     lines: collections.Counter = collections.Counter()
     functions: collections.Counter = collections.Counter()
-    for obj, samples in by_object.items():
+    for obj, hits in by_object.items():
         section = code_section(obj)
         out = subprocess.run(["addr2line", "-a", "-f", "-e", obj, "-j", section]
-                             + [hex(o) for o, _ in samples],
+                             + [hex(o) for o, _ in hits],
                              capture_output=True, text=True, check=True).stdout.splitlines()
         where = {}
         for i in range(0, len(out) - 2, 3):   # address, function, file:line
             where[int(out[i], 16)] = (out[i + 1], out[i + 2].split(" ")[0])
-        for offset, n in samples:
+        for offset, n in hits:
             fn, loc = where.get(offset, ("?", "?:?"))
             functions[numba_name(fn)] += n
             lines[loc] += n

@@ -103,17 +103,16 @@ def _uniform_pairs(seed, stream, robot, step, draw, out):
 def uniform_array(seed: int, stream: int, robot: np.ndarray | int, step: int,
                   draw: np.ndarray | int) -> np.ndarray:
     """``uniform`` over arrays: the draw of every robot index in ``robot`` (any shape,
-    integers >= -1) at one step, broadcast against ``draw``, each element the float64
-    the compiled ``uniform(seed, stream, robot, step, draw)`` returns (it is that
-    function, in one compiled loop: a batch controller's draws cost a few microseconds
-    a step, where NumPy's twenty-odd operations over uint64 arrays cost ten times that)."""
+    integers >= -1) at one step, broadcast against ``draw``: the compiled ``uniform`` of
+    each element, in one compiled loop (a few microseconds for a step's draws). The
+    common shapes, one draw per robot or robots (k, 1) against draws (1, m), skip
+    ``np.broadcast_arrays``, which costs more than the draws."""
     robot = np.asarray(robot, dtype=np.int64)
     draw = np.asarray(draw, dtype=np.int64)
     seed, stream, step = int(seed), int(stream), int(step)
     r_shape, d_shape = robot.shape, draw.shape
     if draw.ndim == 0 or (robot.ndim == 2 and r_shape[1] == 1 and draw.ndim == 2
                           and d_shape[0] == 1):
-        # the common shapes: one draw per robot, or robots (k, 1) against draws (1, m)
         out = np.empty((robot.size, draw.size))
         _uniform_outer(seed, stream, robot.ravel(), step, draw.ravel(), out)
         return out.reshape(np.broadcast_shapes(r_shape, d_shape))
