@@ -171,8 +171,10 @@ def decide(obs, memory, params, seed, robot, step, out):
         grip = GRIP_PICK  # rule 2 (not while backing away from a puck just put down)
     mo.act(memory, obs, params[_CRUISE], params[_BACKOFF_SPEED], params[_TURN_TOL] * _D2R, out)
     mo.keep_grip(out, grip)
-    # the detectors are read again once MEM_NEXT_STEER is reached (at once after a drop)
-    mo.request_concentration(out, step, memory[MEM_NEXT_STEER])
+    # the detectors are read again once MEM_NEXT_STEER is reached (at once after a drop), by
+    # a cruising robot only: one still backing off or turning reads nothing at the next step
+    cruising = memory[mo.MEM_PHASE] == mo.PHASE_CRUISE
+    mo.request_concentration(out, step, memory[MEM_NEXT_STEER] if cruising else math.inf)
 
 
 CONTROLLER = Controller(
