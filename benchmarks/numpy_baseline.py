@@ -80,6 +80,7 @@ from swarm.controller import (
     OBS_Y,
     OPTIONAL_SENSES,
     SECTOR_CENTRES,
+    SENSE_BIT_CLUSTER_AHEAD,
     SENSE_BIT_CONCENTRATION,
     params_to_array,
 )
@@ -274,6 +275,7 @@ class NumpyWorld:
         self.seed = int(seed)
         self.wp = wp = world_params(scenario, senses)
         self.conc = bool(int(wp.sense_mask) & SENSE_BIT_CONCENTRATION)
+        self.cluster = bool(int(wp.sense_mask) & SENSE_BIT_CLUSTER_AHEAD)
         if self.conc and scenario.sensors.concentration_range is not None:
             raise NotImplementedError("numpy_baseline models whole-arena concentration "
                                       "detectors only; sensors.concentration_range is set")
@@ -472,7 +474,7 @@ class NumpyWorld:
                 best = np.where(ok, d, np.inf).argmin(axis=1)  # first minimum: lowest index
                 nearest[rows] = np.where(ok.any(axis=1), floor[best], -1)
         obs[:, OBS_PUCK_AHEAD] = count
-        has = np.flatnonzero(nearest >= 0)
+        has = np.flatnonzero(nearest >= 0) if self.cluster else np.zeros(0, np.int64)
         cluster = np.zeros(n)
         d2 = wp.cluster_dist * wp.cluster_dist
         for rows in _blocks(has.size, px.size):

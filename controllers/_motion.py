@@ -153,8 +153,12 @@ def begin(memory, theta, step, wander_steps, mem_next_wander):
 @njit(cache=True, _nrt=False)
 def request_concentration(out, step, next_read):
     """Ask for the concentration detectors at the next step only if it reads them: a
-    controller that reads them from step ``next_read`` on (``out[CMD_SENSE]``)."""
-    out[CMD_SENSE] = SENSE_BIT_CONCENTRATION if step + 1 >= next_read else 0.0
+    controller that reads them from step ``next_read`` on (``out[CMD_SENSE]``; the other
+    senses' bits are left as they are)."""
+    mask = int(out[CMD_SENSE]) & ~SENSE_BIT_CONCENTRATION
+    if step + 1 >= next_read:
+        mask |= SENSE_BIT_CONCENTRATION
+    out[CMD_SENSE] = mask
 
 
 @njit(cache=True, _nrt=False)

@@ -94,6 +94,7 @@ from swarm.controller import (
     OBS_THETA,
     OBS_X,
     OBS_Y,
+    SENSE_CONCENTRATION,
     Controller,
     field_index,
 )
@@ -506,4 +507,5 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
+    senses=frozenset({SENSE_CONCENTRATION}),   # reads no cluster ahead
 )

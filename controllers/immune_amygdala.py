@@ -34,6 +34,7 @@ from swarm.controller import (
     OBS_IR,
     OBS_V,
     OBS_V_MAX,
+    SENSE_CONCENTRATION,
     Controller,
     field_index,
 )
@@ -130,4 +131,5 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
+    senses=frozenset({SENSE_CONCENTRATION}),   # reads no cluster ahead
 )

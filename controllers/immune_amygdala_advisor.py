@@ -34,6 +34,8 @@ from swarm.controller import (
     OBS_DT,
     OBS_HOLDING,
     OBS_PUCK_AHEAD,
+    SENSE_CLUSTER_AHEAD,
+    SENSE_CONCENTRATION,
     Controller,
     field_index,
 )
@@ -121,4 +123,5 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
+    senses=frozenset({SENSE_CONCENTRATION, SENSE_CLUSTER_AHEAD}),   # the advisor reads both
 )

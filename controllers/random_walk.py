@@ -117,5 +117,5 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
-    senses=frozenset(),   # no concentration sensing (docs/models.md §1): no detectors computed
+    senses=frozenset(),   # no concentration sensing (docs/models.md §1), no cluster ahead
 )

@@ -95,15 +95,26 @@ SECTOR_CENTRES = tuple(math.radians(a) for a in (72.0, 36.0, 0.0, -36.0, -72.0))
 #: ``OBS_CONC_DISTANCE``): the one sense whose cost grows with the number of pucks
 #: (docs/engine.md, "Senses").
 SENSE_CONCENTRATION = "concentration"
+#: The floor pucks within one cluster gap of the nearest puck ahead (``OBS_CLUSTER_AHEAD``):
+#: a second grid query, around that puck, at every step a puck is ahead.
+SENSE_CLUSTER_AHEAD = "cluster_ahead"
 #: Senses the engine computes only for controllers that declare them in ``senses``;
 #: the slots of an undeclared sense read 0. Every other slot is always filled.
-OPTIONAL_SENSES = frozenset({SENSE_CONCENTRATION})
+OPTIONAL_SENSES = frozenset({SENSE_CONCENTRATION, SENSE_CLUSTER_AHEAD})
 #: Each optional sense's bit in ``out[CMD_SENSE]``.
-SENSE_BITS = {SENSE_CONCENTRATION: 1}
+SENSE_BITS = {SENSE_CONCENTRATION: 1, SENSE_CLUSTER_AHEAD: 2}
 SENSE_BIT_CONCENTRATION = SENSE_BITS[SENSE_CONCENTRATION]
+SENSE_BIT_CLUSTER_AHEAD = SENSE_BITS[SENSE_CLUSTER_AHEAD]
 #: The mask of every optional sense: a valid ``out[CMD_SENSE]`` is a whole number in
 #: [0, SENSE_ALL].
 SENSE_ALL = sum(SENSE_BITS.values())
+#: Each optional sense's observation slots: what reads 0 when it is not computed.
+SENSE_SLOTS = {
+    SENSE_CONCENTRATION: tuple(range(OBS_CONC, OBS_CONC + N_SECTORS))
+    + tuple(range(OBS_CONC_BEARING, OBS_CONC_BEARING + N_SECTORS))
+    + tuple(range(OBS_CONC_DISTANCE, OBS_CONC_DISTANCE + N_SECTORS)),
+    SENSE_CLUSTER_AHEAD: (OBS_CLUSTER_AHEAD,),
+}
 
 
 def sense_mask(senses: frozenset) -> float:
@@ -290,10 +301,10 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
         for r in range(obs.shape[0]):
             ctrl.decide(obs[r], memory[r], p, seed, r, step, out[r])
 
-    def one_pass(honour_requests: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Every step's commands and the final memory; with ``honour_requests`` the
-        concentration slots read 0 whenever the engine would not compute them (not
-        declared, or not requested by the robot's previous command)."""
+    def one_pass(honoured: str | None) -> tuple[np.ndarray, np.ndarray]:
+        """Every step's commands and the final memory; with ``honoured`` a sense's name,
+        its slots read 0 whenever the engine would not compute it (not declared, or not
+        requested by the robot's previous command)."""
         memory = np.ascontiguousarray(ctrl.init_memory(params, n_robots), dtype=np.float64)
         if memory.ndim != 2 or memory.shape[0] != n_robots:
             raise AssertionError(f"{ctrl.name}: init_memory must return (n_robots, n_memory), "
@@ -302,13 +313,13 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
         obs = np.zeros((n_robots, OBS_SIZE))
         cmds = np.empty((n_robots, CMD_SIZE))
         wanted = np.full(n_robots, declared)   # step 0: every declared sense
+        bit = SENSE_BITS[honoured] if honoured is not None else 0
+        slots = list(SENSE_SLOTS[honoured]) if honoured is not None else []
         for step in range(n_steps):
             for r in range(n_robots):
                 _synthetic_obs(obs[r], seed, r, step, rng)
-                if honour_requests and not int(declared) & int(wanted[r]) & SENSE_BIT_CONCENTRATION:
-                    obs[r, OBS_CONC:OBS_CONC + N_SECTORS] = 0.0
-                    obs[r, OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS] = 0.0
-                    obs[r, OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS] = 0.0
+                if bit and not int(declared) & int(wanted[r]) & bit:
+                    obs[r, slots] = 0.0
             cmds[:] = np.nan
             cmds[:, CMD_SENSE] = declared   # as the engine does before every call
             decide_rows(obs, memory, p, seed, step, cmds)
@@ -332,18 +343,19 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
                 raise AssertionError(f"{ctrl.name}: memory not finite after step {step}")
         return outs, memory
 
-    a, ma = one_pass(False)
-    b, mb = one_pass(False)
+    a, ma = one_pass(None)
+    b, mb = one_pass(None)
     if not (np.array_equal(a, b) and np.array_equal(ma, mb)):
         raise AssertionError(f"{ctrl.name}: two passes with the same seed differ")
-    c, mc = one_pass(True)
-    if not (np.array_equal(a, c) and np.array_equal(ma, mc)):
-        why = ("which its senses leave out (the engine would not compute it); add it to "
-               "senses") if SENSE_CONCENTRATION not in senses else \
-            ("at a step its previous command did not request it for (out[CMD_SENSE]); keep "
-             "its bit set when the next step may read it")
-        raise AssertionError(f"{ctrl.name}: {'decide_batch' if is_batch(ctrl) else 'decide'} "
-                             f"reads concentration, {why}")
+    for name in sorted(OPTIONAL_SENSES):
+        c, mc = one_pass(name)
+        if not (np.array_equal(a, c) and np.array_equal(ma, mc)):
+            why = ("which its senses leave out (the engine would not compute it); add it to "
+                   "senses") if name not in senses else \
+                ("at a step its previous command did not request it for (out[CMD_SENSE]); "
+                 "keep its bit set when the next step may read it")
+            raise AssertionError(f"{ctrl.name}: {'decide_batch' if is_batch(ctrl) else 'decide'} "
+                                 f"reads {name}, {why}")
 
 
 def bounds_checked_decide(ctrl: Any) -> Any:

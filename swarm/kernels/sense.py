@@ -38,6 +38,7 @@ from swarm.controller import (
     OBS_V_MAX,
     OBS_X,
     OBS_Y,
+    SENSE_BIT_CLUSTER_AHEAD,
     SENSE_BIT_CONCENTRATION,
 )
 from swarm.kernels.collide import (
@@ -408,7 +409,8 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
                           g_shape, g_cell, near)
     n_ahead, nearest = puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near)
     obs[i, OBS_PUCK_AHEAD] = n_ahead
-    if nearest >= 0:
+    if nearest >= 0 and (int(wp.sense_mask) & int(cmd[i, CMD_SENSE])
+                         & SENSE_BIT_CLUSTER_AHEAD) != 0:
         qx = puck_xy[nearest, 0]
         qy = puck_xy[nearest, 1]
         n_near = pucks_around(qx, qy, wp.cluster_dist, g_extra, g_counts, g_items, g_shape,

@@ -1,5 +1,5 @@
-"""Optional senses: a controller that does not read the concentration detectors is
-spared their cost, and nothing else about its run changes."""
+"""Optional senses: a controller that does not read the concentration detectors (or the
+cluster ahead) is spared their cost, and nothing else about its run changes."""
 
 from __future__ import annotations
 
@@ -20,10 +20,13 @@ from swarm.controller import (
     GRIP_KEEP,
     MODE_HEADING,
     N_SECTORS,
+    OBS_CLUSTER_AHEAD,
     OBS_CONC,
     OBS_CONC_BEARING,
     OBS_CONC_DISTANCE,
+    OBS_PUCK_AHEAD,
     OPTIONAL_SENSES,
+    SENSE_ALL,
     SENSE_BIT_CONCENTRATION,
     Controller,
     PythonController,
@@ -37,10 +40,12 @@ CONC_SENSE = np.r_[CONC, OBS_CONC_BEARING:OBS_CONC_BEARING + N_SECTORS,
                    OBS_CONC_DISTANCE:OBS_CONC_DISTANCE + N_SECTORS]
 
 
-def test_random_walk_declares_no_concentration_sensing():
+def test_each_built_in_controller_declares_the_senses_it_reads():
     assert registry.get("random_walk").senses == frozenset()
-    for name in ("concentration", "immune", "immune_amygdala", "immune_amygdala_advisor"):
-        assert "concentration" in registry.get(name).senses
+    for name in ("concentration", "immune", "immune_amygdala"):
+        assert registry.get(name).senses == {"concentration"}
+    # only the advisor reads the cluster ahead (docs/models.md §5)
+    assert registry.get("immune_amygdala_advisor").senses == {"concentration", "cluster_ahead"}
 
 
 @pytest.mark.parametrize("seed", [3, 11])
@@ -70,9 +75,38 @@ def test_an_undeclared_sense_reads_zero_and_the_rest_is_unchanged():
     assert np.array_equal(full[:, rest], lean[:, rest])
 
 
+def _two_pucks_ahead(scen, seed, senses):
+    """A world with pucks 0 and 1 0.03 m apart (within one cluster gap, 0.06 m) straight
+    ahead of robot 0's gripper, or None when another puck lies within two gaps of them."""
+    w = World(scen, seed, senses)
+    x, y = w.robots.xy[0]
+    c, s = w.robots.cs[0]
+    d = w.wp.gripper_offset + 0.5 * w.wp.ahead_reach
+    w.pucks.xy[0] = (x + d * c, y + d * s)
+    w.pucks.xy[1] = (x + (d + 0.03) * c, y + (d + 0.03) * s)
+    if np.hypot(*(w.pucks.xy[2:] - w.pucks.xy[0]).T).min() <= 2 * w.wp.cluster_dist:
+        return None
+    w.rebuild_puck_grid()
+    return w
+
+
+def test_an_undeclared_cluster_ahead_reads_zero_and_the_rest_is_unchanged():
+    scen = swarm.canonical_scenario()
+    seed = next(k for k in range(1, 100) if _two_pucks_ahead(scen, k, OPTIONAL_SENSES))
+    full = _two_pucks_ahead(scen, seed, OPTIONAL_SENSES).sense()
+    lean = _two_pucks_ahead(scen, seed, frozenset({"concentration"})).sense()
+    assert full[0, OBS_PUCK_AHEAD] >= 1.0
+    assert full[0, OBS_CLUSTER_AHEAD] == 2.0      # the two pucks, no other
+    assert np.all(lean[:, OBS_CLUSTER_AHEAD] == 0.0)
+    rest = np.ones(full.shape[1], bool)
+    rest[OBS_CLUSTER_AHEAD] = False
+    assert np.array_equal(full[:, rest], lean[:, rest])
+
+
 def test_an_unknown_sense_is_refused_with_the_valid_names():
     rw = registry.get("random_walk")
-    with pytest.raises(ValueError, match=r"'mine'.*unknown sense\(s\) smell; valid: concentration"):
+    with pytest.raises(ValueError, match=r"'mine'.*unknown sense\(s\) smell; "
+                                         r"valid: cluster_ahead, concentration"):
         Controller(name="mine", description="", Params=rw.Params, init_memory=rw.init_memory,
                    decide=rw.decide, senses={"smell"})
     for bad in (3, "concentration"):
@@ -107,6 +141,24 @@ def test_check_controller_catches_a_controller_reading_an_undeclared_sense():
         check_controller(liar, n_steps=20)
 
 
+class _ClusterSniffer(_Sniffer):
+    """Slows down in front of a cluster: it reads the cluster ahead."""
+
+    name = "cluster_sniffer"
+
+    def decide(self, obs, memory, params, seed, robot, step, out):  # noqa: ANN001
+        super().decide(obs, memory, params, seed, robot, step, out)
+        out[CMD_SPEED] = 0.01 if obs[OBS_CLUSTER_AHEAD] > 2.0 else 0.05
+
+
+def test_check_controller_catches_a_controller_reading_an_undeclared_cluster_ahead():
+    check_controller(_ClusterSniffer(), n_steps=40)   # every sense declared: passes
+    liar = _ClusterSniffer()
+    liar.senses = frozenset({"concentration"})
+    with pytest.raises(AssertionError, match="reads cluster_ahead, which its senses leave out"):
+        check_controller(liar, n_steps=40)
+
+
 # ---- per-step requests (out[CMD_SENSE]) ---------------------------------------------------
 
 class _AlwaysSense(PythonController):
@@ -125,7 +177,7 @@ class _AlwaysSense(PythonController):
 
     def decide(self, obs, memory, params, seed, robot, step, out):  # noqa: ANN001
         self.inner.decide(obs, memory, params, seed, robot, step, out)
-        out[CMD_SENSE] = SENSE_BIT_CONCENTRATION
+        out[CMD_SENSE] = int(out[CMD_SENSE]) | SENSE_BIT_CONCENTRATION
 
 
 @pytest.mark.parametrize("name", ["concentration", "immune_amygdala_advisor"])
@@ -175,7 +227,7 @@ def test_a_cleared_request_skips_the_detectors_at_the_next_step_only():
     assert np.allclose(seen[:, 2::2], 1.0)   # the robots see pucks in front throughout
 
 
-@pytest.mark.parametrize("bad", [3.0, 0.5, -1.0])
+@pytest.mark.parametrize("bad", [SENSE_ALL + 1.0, 0.5, -1.0])
 def test_an_invalid_sense_request_stops_the_run_naming_it(bad):
     class Bad(_EveryOther):
         name = "bad_request"

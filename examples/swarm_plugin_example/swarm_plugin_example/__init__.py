@@ -109,5 +109,5 @@ CONTROLLER = Controller(
     init_memory=init_memory,
     decide=decide,
     validate=validate,
-    senses=frozenset(),   # never reads the concentration detectors: the engine skips them
+    senses=frozenset(),   # reads no optional sense (detectors, cluster ahead): skipped
 )
