@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from swarm.controller import (
+    CMD_SENSE,
     CMD_SIZE,
     OBS_BLOCKED,
     OBS_CLUSTER_AHEAD,
@@ -31,6 +32,7 @@ from swarm.controller import (
     OBS_Y,
     SECTOR_CENTRES,
     params_to_array,
+    sense_mask,
 )
 
 
@@ -78,6 +80,8 @@ class Driver:
 
     def feed(self, obs: np.ndarray, n: int = 1) -> np.ndarray:
         for _ in range(n):
+            self.out[:] = np.nan                       # as the engine pre-fills it
+            self.out[CMD_SENSE] = sense_mask(self.ctrl.senses)
             self.ctrl.decide(obs, self.memory, self.p, 5, 0, self.step, self.out)
             self.step += 1
         return self.out

@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from controllers import _motion as mo
 from controllers import immune
 from controllers import immune_amygdala as ia
 from controllers import immune_amygdala_advisor as iaa
@@ -13,9 +14,11 @@ from swarm.controller import (
     CMD_HEADING,
     CMD_MODE,
     CMD_OMEGA,
+    CMD_SENSE,
     GRIP_DROP,
     MODE_HEADING,
     MODE_VELOCITY,
+    SENSE_BIT_CONCENTRATION,
 )
 from tests.controllers.conftest import Driver, make_obs
 
@@ -43,6 +46,29 @@ def test_concentration_keeps_the_chosen_heading_for_the_steer_period():
     assert out[CMD_HEADING] == pytest.approx(2 * S)            # still S1's heading after 1 s
     out = d.feed(make_obs(conc=(0.1, 0.1, 0.1, 0.1, 0.6), holding=1, theta=0.0), n=15)
     assert out[CMD_HEADING] == pytest.approx(-2 * S)           # re-read after 2 s
+
+
+def test_concentration_asks_for_the_detectors_only_for_a_step_that_reads_them():
+    # it reads them while cruising once its steering time has come (rule 4), at once after
+    # a put-down; backing off and turning first, it asks for nothing meanwhile
+    d = Driver(registry.get("concentration"), steer_period_s=2.0)       # 20 steps
+    empty = make_obs(conc=(0.6, 0.1, 0.1, 0.1, 0.1), holding=0)
+    assert d.feed(empty)[CMD_SENSE] == 0.0           # step 0 steered: next read at step 20
+    assert d.feed(empty, n=18)[CMD_SENSE] == 0.0     # after step 18: step 19 reads nothing
+    assert d.feed(empty)[CMD_SENSE] == SENSE_BIT_CONCENTRATION   # after 19: step 20 reads
+    assert d.feed(empty)[CMD_SENSE] == 0.0           # step 20 steered again
+    out = d.feed(make_obs(holding=1, ahead=1))       # rule 3: put down, back off, turn
+    assert out[CMD_GRIP] == GRIP_DROP
+    phases = []
+    while d.memory[mo.MEM_PHASE] != mo.PHASE_CRUISE:
+        phases.append(d.memory[mo.MEM_PHASE])
+        assert out[CMD_SENSE] == 0.0                 # the next step reads nothing
+        # the robot turns on the spot: let the next observation show the target reached
+        theta = d.memory[mo.MEM_TARGET] if phases[-1] == mo.PHASE_TURN else 0.0
+        out = d.feed(make_obs(conc=(0.1, 0.1, 0.6, 0.1, 0.1), theta=theta))
+        assert len(phases) < 100
+    assert mo.PHASE_BACKOFF in phases and mo.PHASE_TURN in phases
+    assert out[CMD_SENSE] == SENSE_BIT_CONCENTRATION  # cruising again: the next step reads
 
 
 def test_immune_navigator_follows_the_goal_in_open_space():
