@@ -313,8 +313,8 @@ def check_controller(ctrl: Any, n_robots: int = 3, n_steps: int = 200, seed: int
         obs = np.zeros((n_robots, OBS_SIZE))
         cmds = np.empty((n_robots, CMD_SIZE))
         wanted = np.full(n_robots, declared)   # step 0: every declared sense
-        bit = SENSE_BITS[honoured] if honoured is not None else 0
-        slots = list(SENSE_SLOTS[honoured]) if honoured is not None else []
+        bit = SENSE_BITS.get(honoured, 0)
+        slots = list(SENSE_SLOTS.get(honoured, ()))
         for step in range(n_steps):
             for r in range(n_robots):
                 _synthetic_obs(obs[r], seed, r, step, rng)

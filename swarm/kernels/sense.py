@@ -366,7 +366,8 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
     s = rcs[i, 1]
     ir_bits(i, x, y, c, s, sector_geom, ws, wp.ir_reach, wp.robot_radius, wp.width,
             wp.height, circles, rects, rxy, r_start, r_items, r_shape, r_cell, obs, i)
-    if (int(wp.sense_mask) & int(cmd[i, CMD_SENSE]) & SENSE_BIT_CONCENTRATION) == 0:
+    wanted = int(wp.sense_mask) & int(cmd[i, CMD_SENSE])   # declared and requested
+    if (wanted & SENSE_BIT_CONCENTRATION) == 0:
         for k in range(N_SECTORS):
             obs[i, OBS_CONC + k] = 0.0  # not read by the controller: not computed
             obs[i, OBS_CONC_BEARING + k] = 0.0
@@ -409,8 +410,7 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
                           g_shape, g_cell, near)
     n_ahead, nearest = puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near)
     obs[i, OBS_PUCK_AHEAD] = n_ahead
-    if nearest >= 0 and (int(wp.sense_mask) & int(cmd[i, CMD_SENSE])
-                         & SENSE_BIT_CLUSTER_AHEAD) != 0:
+    if nearest >= 0 and (wanted & SENSE_BIT_CLUSTER_AHEAD) != 0:
         qx = puck_xy[nearest, 0]
         qy = puck_xy[nearest, 1]
         n_near = pucks_around(qx, qy, wp.cluster_dist, g_extra, g_counts, g_items, g_shape,
