@@ -10,7 +10,10 @@ path (benchmarks/bench_python.py).
 Every robot's rules are independent of the others', so the per-robot branches
 become boolean masks; each float expression keeps random_walk's order of
 operations (``u * wander_max * D2R`` is ``(u * wander_max) * D2R``), because a
-reordered product can differ in the last bit and the runs would then part.
+reordered product can differ in the last bit and the runs would then part. The
+random draws and the angle wrap are the engine's array helpers
+(``rng.uniform_array``, ``kinematics.wrap_angles``): the compiled functions' bits,
+one call each.
 """
 
 from __future__ import annotations
@@ -45,27 +48,10 @@ from swarm.controller import (
     BatchController,
 )
 from swarm.kernels import rng
+from swarm.kernels.kinematics import wrap_angles
 
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
 _D2R = math.pi / 180.0
 _MEM_NEXT = rw.MEM_NEXT_WANDER
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """``swarm.kernels.kinematics.wrap_angle`` element-wise: angles to (-pi, pi]."""
-    m = np.maximum.reduce(np.abs(a), initial=0.0)   # NaN if any is NaN: the general case
-    if m < _PI:   # the common case
-        return a
-    if m < _TWO_PI:
-        # at most a turn off (sums and differences of two wrapped angles): there the
-        # compiled a - 2 pi floor((a + pi) / 2 pi) subtracts 2 pi above pi and adds it
-        # at or below -pi (-pi itself to pi), the same single rounding (tested)
-        return np.where(a > _PI, a - _TWO_PI, np.where(a <= -_PI, a + _TWO_PI, a))
-    inside = (a > -_PI) & (a <= _PI)
-    b = a - _TWO_PI * np.floor((a + _PI) / _TWO_PI)
-    b = np.where(b <= -_PI, _PI, b)
-    return np.where(inside, a, b)
 
 
 class RandomWalkNumpy(BatchController):
@@ -91,7 +77,7 @@ class RandomWalkNumpy(BatchController):
         if np.isnan(np.add.reduce(target)):  # begin (a NaN target): cruise along the heading
             first = np.isnan(target)
             phase[first] = mo.PHASE_CRUISE
-            target[first] = wrap_angle(theta[first])
+            target[first] = wrap_angles(theta[first])
             memory[first, _MEM_NEXT] = step + c.wander_steps
         cruising = phase == mo.PHASE_CRUISE
         # any IR bit set; one matrix-vector product (a reduction along the short, strided
@@ -128,7 +114,7 @@ class RandomWalkNumpy(BatchController):
             turn = c.drop_lo + (c.drop_hi - c.drop_lo) * uk[:, 0]
             memory[dropping, mo.MEM_PHASE] = mo.PHASE_BACKOFF
             memory[dropping, mo.MEM_LEFT] = c.backoff_steps
-            memory[dropping, mo.MEM_AFTER] = wrap_angle(theta[put_down] + side * turn)
+            memory[dropping, mo.MEM_AFTER] = wrap_angles(theta[put_down] + side * turn)
             rest = ~put_down
         else:
             rest = np.ones_like(put_down)
@@ -143,13 +129,13 @@ class RandomWalkNumpy(BatchController):
             sign[left > right] = -1.0
             sign[right > left] = 1.0
             memory[r, mo.MEM_PHASE] = mo.PHASE_TURN
-            memory[r, mo.MEM_TARGET] = wrap_angle(
+            memory[r, mo.MEM_TARGET] = wrap_angles(
                 theta[k] + sign * (c.avoid_lo + (c.avoid_hi - c.avoid_lo) * uk[:, 2]))
         k = rest > obstacle
         r = drawn[k]
         if r.size:   # rule 4: a random heading change every few seconds
             w = 2.0 * u[k, 4] - 1.0
-            memory[r, mo.MEM_TARGET] = wrap_angle(memory[r, mo.MEM_TARGET] + w * c.wander_max
+            memory[r, mo.MEM_TARGET] = wrap_angles(memory[r, mo.MEM_TARGET] + w * c.wander_max
                                                   * _D2R)
             memory[r, _MEM_NEXT] = step + c.wander_steps
         return dropping
@@ -173,7 +159,7 @@ class RandomWalkNumpy(BatchController):
                 target[done] = memory[done, mo.MEM_AFTER]   # stored wrapped
         turn = (phase == mo.PHASE_TURN).nonzero()[0]
         if turn.size:
-            err = wrap_angle(target[turn] - theta[turn])
+            err = wrap_angles(target[turn] - theta[turn])
             turning = np.abs(err) > c.turn_tol
             phase[turn[~turning]] = mo.PHASE_CRUISE  # within tolerance: cruise on
             spin = turn[turning]

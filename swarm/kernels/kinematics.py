@@ -7,6 +7,7 @@ the step, so integrating along the arc is exact (no Euler drift).
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -17,6 +18,22 @@ def wrap_angle(a):
         return a
     b = a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
     return math.pi if b <= -math.pi else b
+
+
+@njit(cache=True, _nrt=False)
+def _wrap_angles_into(a, out):
+    for i in range(a.shape[0]):
+        out[i] = wrap_angle(a[i])
+
+
+def wrap_angles(a: np.ndarray) -> np.ndarray:
+    """``wrap_angle`` of every element of an array (any shape), in one compiled loop: the
+    compiled controllers' bits, for batch controllers, at about the cost of one NumPy
+    operation (the same wrap in NumPy takes eight)."""
+    a = np.asarray(a, dtype=np.float64)
+    out = np.empty(a.shape)
+    _wrap_angles_into(a.reshape(-1), out.reshape(-1))
+    return out
 
 
 @njit(cache=True, _nrt=False)

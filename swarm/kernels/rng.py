@@ -110,12 +110,16 @@ def uniform_array(seed: int, stream: int, robot: np.ndarray | int, step: int,
     robot = np.asarray(robot, dtype=np.int64)
     draw = np.asarray(draw, dtype=np.int64)
     seed, stream, step = int(seed), int(stream), int(step)
+    if draw.ndim == 0:
+        out = np.empty(robot.shape)
+        _uniform_outer(seed, stream, robot.reshape(-1), step, draw.reshape(1),
+                       out.reshape(-1, 1))
+        return out
     r_shape, d_shape = robot.shape, draw.shape
-    if draw.ndim == 0 or (robot.ndim == 2 and r_shape[1] == 1 and draw.ndim == 2
-                          and d_shape[0] == 1):
-        out = np.empty((robot.size, draw.size))
-        _uniform_outer(seed, stream, robot.ravel(), step, draw.ravel(), out)
-        return out.reshape(np.broadcast_shapes(r_shape, d_shape))
+    if robot.ndim == 2 and draw.ndim == 2 and r_shape[1] == 1 and d_shape[0] == 1:
+        out = np.empty((r_shape[0], d_shape[1]))
+        _uniform_outer(seed, stream, robot.reshape(-1), step, draw.reshape(-1), out)
+        return out
     robot, draw = np.broadcast_arrays(robot, draw)
     out = np.empty(robot.shape)
     _uniform_pairs(seed, stream, robot.ravel(), step, draw.ravel(), out.reshape(-1))

@@ -9,11 +9,10 @@ import pytest
 import swarm
 from controllers import random_walk
 from controllers.random_walk_numpy import CONTROLLER as RW_NUMPY
-from controllers.random_walk_numpy import wrap_angle
 from swarm.batch import BatchController, check_all
 from swarm.controller import CMD_GRIP, CMD_HEADING, CMD_MODE, CMD_SPEED, OBS_THETA
 from swarm.kernels import rng
-from swarm.kernels.kinematics import wrap_angle as wrap_angle_compiled
+from swarm.kernels.kinematics import wrap_angle, wrap_angles
 from tests.swarm.test_determinism import digest
 
 SHORT = swarm.apply_overrides(swarm.Scenario(), ["time.limit_s=300", "time.record_every_s=10"])
@@ -50,23 +49,32 @@ def test_uniform_array_draws_stay_in_the_unit_interval_and_look_uniform():
     assert np.histogram(u, bins=10, range=(0, 1))[0].min() > 1800
 
 
-def test_wrap_angle_over_arrays_equals_the_compiled_one():
-    a = np.array([0.0, np.pi, -np.pi, 3.5, -3.5, 7.0, -20.0, 2 * np.pi, 1e3, -np.pi - 1e-12])
-    assert np.array_equal(wrap_angle(a), [wrap_angle_compiled(float(x)) for x in a])
+def test_wrap_angles_gives_the_scalar_wrap_of_every_element_in_any_shape_and_layout():
+    a = np.array([0.0, -0.0, np.pi, -np.pi, 3.5, -3.5, 7.0, -20.0, 2 * np.pi, 1e3,
+                  -np.pi - 1e-12, np.inf, np.nan])
+    want = np.array([wrap_angle(float(x)) for x in a])
+    got = wrap_angles(a)
+    assert np.array_equal(got, want, equal_nan=True)
+    assert np.array_equal(np.signbit(got), np.signbit(want))         # -0.0 stays -0.0
+    grid = np.arange(24.0).reshape(4, 6) - 12.0
+    assert np.array_equal(wrap_angles(grid), [[wrap_angle(x) for x in r] for r in grid])
+    strided = grid[:, 1]                                             # a non-contiguous view
+    assert np.array_equal(wrap_angles(strided), [wrap_angle(x) for x in strided])
+    assert wrap_angles(2.5 * np.pi).shape == () and wrap_angles(2.5 * np.pi) == 0.5 * np.pi
 
 
-def test_wrap_angle_within_a_turn_equals_the_compiled_one_bit_for_bit():
-    # every value below 2 pi in size takes the short path: a dense sweep, and the values
-    # next to its edges (+-pi, +-2 pi) one ulp either side
+def test_wrap_angles_lands_in_the_half_open_turn_a_whole_number_of_turns_away():
+    # a dense sweep over four turns, and the values next to +-pi, +-2 pi one ulp either side
     two_pi = 2 * np.pi
     edges = [np.pi, -np.pi, two_pi, -two_pi]
-    near = [np.nextafter(e, t) for e in edges for t in (-np.inf, np.inf)] + [np.pi, -np.pi]
-    sweep = np.linspace(-two_pi, two_pi, 200_001)[1:-1]
-    a = np.concatenate([sweep, [x for x in near if abs(x) < two_pi]])
-    got = wrap_angle(a)
-    want = np.array([wrap_angle_compiled(float(x)) for x in a])
-    assert np.array_equal(got, want)
+    near = [np.nextafter(e, t) for e in edges for t in (-np.inf, np.inf)] + edges
+    a = np.concatenate([np.linspace(-2 * two_pi, 2 * two_pi, 200_001), near])
+    got = wrap_angles(a)
     assert got.max() <= np.pi and got.min() > -np.pi
+    turns = (a - got) / two_pi
+    assert np.abs(turns - np.round(turns)).max() < 1e-12
+    assert np.array_equal(got[np.abs(a) <= np.pi][a[np.abs(a) <= np.pi] != -np.pi],
+                          a[(np.abs(a) <= np.pi) & (a != -np.pi)])     # inside: untouched
 
 
 def test_check_all_returns_the_first_faulting_robot_and_its_code():
