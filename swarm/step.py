@@ -122,14 +122,16 @@ class Scratch(NamedTuple):
 def check_command(out, v_max, omega_max):
     """Fault code of a command (0 if valid)."""
     unwritten = True
+    finite = True
     for k in range(out.shape[0]):
         if k != CMD_SENSE and not math.isnan(out[k]):
             unwritten = False
+        if not math.isfinite(out[k]):
+            finite = False
     if unwritten:
         return FAULT_UNWRITTEN
-    for k in range(out.shape[0]):
-        if not math.isfinite(out[k]):
-            return FAULT_NONFINITE
+    if not finite:
+        return FAULT_NONFINITE
     m = out[CMD_MODE]
     if m != MODE_HEADING and m != MODE_VELOCITY:
         return FAULT_MODE
