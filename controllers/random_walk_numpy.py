@@ -136,7 +136,7 @@ class RandomWalkNumpy(BatchController):
         if r.size:   # rule 4: a random heading change every few seconds
             w = 2.0 * u[k, 4] - 1.0
             memory[r, mo.MEM_TARGET] = wrap_angles(memory[r, mo.MEM_TARGET] + w * c.wander_max
-                                                  * _D2R)
+                                                   * _D2R)
             memory[r, _MEM_NEXT] = step + c.wander_steps
         return dropping
 
