@@ -73,8 +73,8 @@ def test_wrap_angles_lands_in_the_half_open_turn_a_whole_number_of_turns_away():
     assert got.max() <= np.pi and got.min() > -np.pi
     turns = (a - got) / two_pi
     assert np.abs(turns - np.round(turns)).max() < 1e-12
-    assert np.array_equal(got[np.abs(a) <= np.pi][a[np.abs(a) <= np.pi] != -np.pi],
-                          a[(np.abs(a) <= np.pi) & (a != -np.pi)])     # inside: untouched
+    inside = (a > -np.pi) & (a <= np.pi)
+    assert np.array_equal(got[inside], a[inside])                    # inside: untouched
 
 
 def test_check_all_returns_the_first_faulting_robot_and_its_code():
