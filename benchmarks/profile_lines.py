@@ -4,6 +4,7 @@ on the source lines of the numba code they fell in.
     python benchmarks/profile_lines.py                                   # canonical, random_walk
     python benchmarks/profile_lines.py --controller immune_amygdala_advisor --seconds 30
     python benchmarks/profile_lines.py --robots 10000 --set time.limit_s=30 --out /tmp/p.json
+    python benchmarks/profile_lines.py --instructions --set time.limit_s=600  # exact counts
 
 A developer's tool beside ``bench_stages`` (which times whole stages): it needs Linux
 ``perf`` (sampling the CPU clock, so it works in VMs without hardware counters) and
@@ -20,14 +21,26 @@ binutils' ``nm`` and ``addr2line``. How it works:
    per innermost function (the numba function whose code the line is in, after
    inlining).
 
+With ``--instructions`` the second child runs ``--runs`` whole runs (no warm-up, no time
+budget) under valgrind's callgrind instead, and every executed instruction is counted
+on its line: exact and deterministic, the same on a quiet machine and a busy one, so
+two versions of a kernel compare by counts where timings would drown in noise (an
+instruction is not a nanosecond: a cache miss costs hundreds of cycles and counts
+once). Callgrind slows the child about fifty times; code outside the loaded numba
+functions (numba's loading, Python) is listed apart, by symbol, as with perf. Both
+children are told this machine's CPU (``NUMBA_CPU_NAME``, ``NUMBA_CPU_FEATURES``):
+valgrind shows its guest another one, and numba would otherwise recompile the engine
+under valgrind for that CPU.
+
 Read the numbers as shares of the samples in compiled code. They are samples, so a
 line's share is known to about sqrt(count) samples, and an expensive instruction's cost
 can land on the one after it; lines of inlined code keep their own file and line. Time
 in the C library (``exp``, ``sincos``, ``atan2``) called from compiled code is listed
-apart, by symbol. Built with line tables the code is the same optimised code (numba
-keeps its optimisation level), so the shares are those of an ordinary run. The debug
-cache (``swarm-profile-lines-cache`` in the temporary directory) may be deleted at any
-time; it is rebuilt on the next profile.
+apart, by symbol. The code is built with line tables but otherwise as an ordinary run
+builds it (``ordinary_build``: numba's debug mode alone would also mark every function
+``noinline`` and check bounds, and its code ran 1.55x the instructions), so the shares
+are those of an ordinary run. The debug cache (``swarm-profile-lines-cache`` in the
+temporary directory) may be deleted at any time; it is rebuilt on the next profile.
 """
 
 from __future__ import annotations
@@ -49,7 +62,7 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = Path(tempfile.gettempdir()) / "swarm-profile-lines-cache"
-TOOLS = ("perf", "nm", "addr2line", "readelf")
+TOOLS = ("nm", "addr2line", "readelf")   # and perf, or valgrind with --instructions
 
 
 # ---- the profiled child ---------------------------------------------------------------
@@ -72,7 +85,59 @@ def capture_object_code() -> dict[int, tuple[Any, bytes]]:
     return captured
 
 
+def ordinary_build() -> None:
+    """Compile with line tables but otherwise as an ordinary run does, and put every line
+    in its own file. Numba's debug mode also marks every function ``noinline``, turns
+    bounds checks on and extends variable lifetimes: its code ran 1.55x the instructions
+    of the ordinary build (random_walk's canonical run), every small helper (``min``,
+    ``max``, ``int``) a call. Here the functions inline as they would and the flags are
+    the ordinary ones. And numba gives each line only a number, in the file of the
+    function being compiled: the kernels it inlines itself (``inline='always'``, and the
+    step loop's copies of the kernels) would be read as lines of the loop's file. Each
+    line is placed in a scope of its own file instead (a ``DILexicalBlockFile``)."""
+    from numba.core import config, cpu, debuginfo, lowering
+
+    finalize = cpu.CPUTargetOptions.finalize
+    pre_lower = lowering.Lower.pre_lower
+    lower_inst = lowering.Lower.lower_inst
+
+    def ordinary_flags(self: Any, flags: Any, options: Any) -> None:
+        explicit = {name: flags.is_set(name) for name in ("boundscheck", "dbg_extend_lifetimes")}
+        finalize(self, flags, options)
+        if not explicit["boundscheck"]:
+            flags.boundscheck = False
+        if not explicit["dbg_extend_lifetimes"]:
+            flags.dbg_extend_lifetimes = config.EXTEND_VARIABLE_LIFETIMES
+
+    def inlinable(self: Any) -> None:
+        self.debuginfo.line_file = None
+        pre_lower(self)
+        self.builder.function.attributes.discard("noinline")
+
+    def in_its_file(self: Any, inst: Any) -> Any:
+        self.debuginfo.line_file = getattr(self.loc, "filename", None)
+        return lower_inst(self, inst)
+
+    def location(self: Any, line: int) -> Any:
+        scope = self.subprograms[-1]
+        path = getattr(self, "line_file", None)
+        if path and os.path.abspath(path) != self.filepath:
+            path = os.path.abspath(path)
+            scope = self.module.add_debug_info("DILexicalBlockFile", {
+                "scope": scope, "discriminator": 0,
+                "file": self.module.add_debug_info("DIFile", {
+                    "directory": os.path.dirname(path), "filename": os.path.basename(path)})})
+        return self.module.add_debug_info("DILocation", {"line": line, "column": 1,
+                                                         "scope": scope})
+
+    cpu.CPUTargetOptions.finalize = ordinary_flags
+    lowering.Lower.pre_lower = inlinable
+    lowering.Lower.lower_inst = in_its_file
+    debuginfo.DIBuilder._di_location = location
+
+
 def child(args: argparse.Namespace, workdir: Path) -> None:
+    ordinary_build()
     captured = capture_object_code() if not args.warm_only else {}
     sys.path.insert(0, str(ROOT))
     import swarm
@@ -80,12 +145,14 @@ def child(args: argparse.Namespace, workdir: Path) -> None:
     scenario = swarm.canonical_scenario() if args.robots == 0 else \
         swarm.constant_density_scenario(args.robots)
     scenario = swarm.apply_overrides(scenario, args.set)
-    warm = min(60.0, scenario.time.limit_s)
-    swarm.run(swarm.apply_overrides(scenario, [f"time.limit_s={warm}"]), args.controller, seed=0)
+    if args.warm_only or not args.instructions:   # counted instructions need no warm caches
+        warm = min(60.0, scenario.time.limit_s)
+        swarm.run(swarm.apply_overrides(scenario, [f"time.limit_s={warm}"]), args.controller,
+                  seed=0)
     if args.warm_only:
         return
     runs, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < args.seconds:
+    while runs < args.runs if args.instructions else time.perf_counter() - t0 < args.seconds:
         swarm.run(scenario, args.controller, seed=1 + runs % 3)
         runs += 1
     libs = []
@@ -149,32 +216,76 @@ def numba_name(mangled: str) -> str:
     return ".".join(parts)
 
 
-def locate(samples: list[tuple[int, str]], ranges: list[tuple[int, int, str, str, int]]
+def locate(samples: list[tuple[int, str, int]], ranges: list[tuple[int, int, str, str, int]]
            ) -> tuple[collections.Counter, collections.Counter]:
-    """Samples (address, symbol perf gave it) counted by (function range, offset in its
-    section) when they fall in a loaded function, else by perf's symbol."""
+    """Samples (address, symbol the profiler gave it, weight) summed by (function range,
+    offset in its section) when they fall in a loaded function, else by that symbol."""
     starts = [r[0] for r in ranges]
     in_code: collections.Counter = collections.Counter()
     elsewhere: collections.Counter = collections.Counter()
-    for ip, symbol in samples:
+    for ip, symbol, weight in samples:
         k = bisect.bisect_right(starts, ip) - 1
         if k >= 0 and ip < ranges[k][1]:
-            in_code[(k, ip - ranges[k][0] + ranges[k][4])] += 1
+            in_code[(k, ip - ranges[k][0] + ranges[k][4])] += weight
         else:
-            elsewhere[symbol] += 1
+            elsewhere[symbol] += weight
     return in_code, elsewhere
 
 
-def attribute(perf_data: Path, libs: list[dict]) -> dict:
-    ranges = function_ranges(libs)
+def perf_samples(perf_data: Path) -> list[tuple[int, str, int]]:
+    """(address, symbol, 1) of every sample ``perf record`` took."""
     script = subprocess.run(["perf", "script", "-i", str(perf_data), "-F", "ip,sym"],
                             capture_output=True, text=True, check=True).stdout
     samples = []
     for line in script.splitlines():
         parts = line.split(None, 1)
         if parts:
-            samples.append((int(parts[0], 16), parts[1].strip() if len(parts) > 1 else "?"))
-    total = len(samples)
+            samples.append((int(parts[0], 16), parts[1].strip() if len(parts) > 1 else "?", 1))
+    return samples
+
+
+def callgrind_costs(text: str) -> list[tuple[int, str, int]]:
+    """(instruction address, function, instructions executed there) from a callgrind
+    profile written with ``--dump-instr=yes --dump-line=no`` (positions: instr).
+
+    A cost line is ``position cost``, the position absolute (``0x...``), relative to the
+    previous line's (``+n``, ``-n``) or the same (``*``). The line after ``calls=`` is the
+    call's inclusive cost, at the call site: it moves the position but is not the site's
+    own cost. Function names are compressed to ``(id)`` after their first use."""
+    names: dict[str, str] = {}
+    fn, pos, after_call = "?", 0, False
+    costs = []
+    for line in text.splitlines():
+        if not line or line[0] in "#":
+            continue
+        head = line[0]
+        if head == "0" or head in "+-*":
+            at, _, rest = line.partition(" ")
+            if at == "*":
+                pass
+            elif head == "+":
+                pos += int(at[1:], 0)
+            elif head == "-":
+                pos -= int(at[1:], 0)
+            else:
+                pos = int(at, 16)
+            if after_call:
+                after_call = False
+            elif rest:
+                costs.append((pos, fn, int(rest.split()[0])))
+        elif line.startswith("fn="):
+            ref, _, name = line[3:].partition(" ")
+            if name:
+                names[ref] = name
+            fn = names.get(ref, ref) if ref.startswith("(") else line[3:]
+        elif line.startswith("calls="):
+            after_call = True
+    return costs
+
+
+def attribute(samples: list[tuple[int, str, int]], libs: list[dict]) -> dict:
+    ranges = function_ranges(libs)
+    total = sum(w for _, _, w in samples)
     in_code, elsewhere = locate(samples, ranges)
     by_object: dict[str, list[tuple[int, int]]] = collections.defaultdict(list)
     for (k, offset), n in in_code.items():
@@ -210,11 +321,12 @@ def short_path(loc: str) -> str:
 
 def report(result: dict, top: int) -> None:
     n = result["in_compiled_code"]
-    print(f"{result['samples']} samples, {n} in compiled code "
+    unit = result.get("unit", "samples")
+    print(f"{result['samples']} {unit}, {n} in compiled code "
           f"({n / max(result['samples'], 1):.1%}); elsewhere, by symbol:")
     for sym, k in result["elsewhere"][:8]:
         print(f"  {k / result['samples']:6.1%}  {sym}")
-    print("\nshare of the compiled code's samples, by innermost function:")
+    print(f"\nshare of the compiled code's {unit}, by innermost function:")
     for fn, k in result["functions"][:top]:
         print(f"  {k / n:6.1%}  {fn}")
     print("\nby source line:")
@@ -223,6 +335,18 @@ def report(result: dict, top: int) -> None:
 
 
 # ---- the parent ----------------------------------------------------------------------
+
+def host_cpu() -> dict[str, str]:
+    """``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` naming this machine's CPU, unless
+    set already. Valgrind shows its guest another CPU (``haswell`` for a ``znver2``):
+    numba, whose cache is keyed by the CPU, would miss the cache the first child filled,
+    recompile everything under valgrind, and the code counted would be that CPU's build."""
+    from llvmlite import binding
+
+    return {"NUMBA_CPU_NAME": os.environ.get("NUMBA_CPU_NAME", binding.get_host_cpu_name()),
+            "NUMBA_CPU_FEATURES": os.environ.get("NUMBA_CPU_FEATURES",
+                                                 binding.get_host_cpu_features().flatten())}
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -233,6 +357,10 @@ def main() -> None:
                     help="a scenario override, e.g. time.limit_s=30 (repeatable)")
     ap.add_argument("--seconds", type=float, default=20.0, help="profiled run time")
     ap.add_argument("--frequency", type=int, default=4999, help="samples per second")
+    ap.add_argument("--instructions", action="store_true",
+                    help="count every instruction with valgrind's callgrind instead of sampling")
+    ap.add_argument("--runs", type=int, default=1,
+                    help="whole runs counted with --instructions (seeds 1, 2, 3, 1, ...)")
     ap.add_argument("--top", type=int, default=40)
     ap.add_argument("--out", type=Path, help="JSON of every function's and line's samples")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
@@ -242,25 +370,38 @@ def main() -> None:
     if args.child:
         child(args, args.workdir)
         return
-    missing = [t for t in TOOLS if shutil.which(t) is None]
+    if args.runs < 1:
+        sys.exit(f"--runs must be >= 1 (got {args.runs})")
+    tools = TOOLS + (("valgrind",) if args.instructions else ("perf",))
+    missing = [t for t in tools if shutil.which(t) is None]
     if missing:
-        sys.exit(f"profile_lines needs {', '.join(missing)} on the PATH (Linux perf, binutils)")
-    env = dict(os.environ, NUMBA_DEBUGINFO="1", NUMBA_CACHE_DIR=str(CACHE))
+        sys.exit(f"profile_lines needs {', '.join(missing)} on the PATH "
+                 "(Linux perf or valgrind, binutils)")
+    env = dict(os.environ, NUMBA_DEBUGINFO="1", NUMBA_CACHE_DIR=str(CACHE), **host_cpu())
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         base = [sys.executable, __file__, "--child", "--workdir", str(work),
                 "--controller", args.controller, "--robots", str(args.robots),
-                "--seconds", str(args.seconds)] + [f"--set={kv}" for kv in args.set]
+                "--seconds", str(args.seconds), "--runs", str(args.runs)] + \
+            [f"--set={kv}" for kv in args.set] + (["--instructions"] if args.instructions else [])
         subprocess.run(base + ["--warm-only"], env=env, check=True)   # fills the debug cache
-        data = work / "perf.data"
-        rec = subprocess.run(["perf", "record", "-q", "-e", "cpu-clock", "-F",
-                              str(args.frequency), "-o", str(data), "--"] + base, env=env)
+        data = work / ("callgrind.out" if args.instructions else "perf.data")
+        if args.instructions:
+            rec = subprocess.run(["valgrind", "--tool=callgrind", "--dump-instr=yes",
+                                  "--dump-line=no", f"--callgrind-out-file={data}", "-q"]
+                                 + base, env=env)
+        else:
+            rec = subprocess.run(["perf", "record", "-q", "-e", "cpu-clock", "-F",
+                                  str(args.frequency), "-o", str(data), "--"] + base, env=env)
         if rec.returncode != 0 or not (work / "libs.json").exists():
-            sys.exit("perf record failed: sampling needs kernel.perf_event_paranoid <= 2 "
+            sys.exit("valgrind failed; see its output above" if args.instructions else
+                     "perf record failed: sampling needs kernel.perf_event_paranoid <= 2 "
                      "for one's own processes (or root); see `perf record` above")
         meta = json.loads((work / "libs.json").read_text())
-        result = attribute(data, meta["libs"])
-    result.update(controller=args.controller, robots=args.robots or "canonical", set=args.set,
+        samples = callgrind_costs(data.read_text()) if args.instructions else perf_samples(data)
+        result = attribute(samples, meta["libs"])
+    result.update(unit="instructions" if args.instructions else "samples",
+                  controller=args.controller, robots=args.robots or "canonical", set=args.set,
                   seconds=args.seconds, runs=meta["runs"],
                   command="python benchmarks/profile_lines.py " + " ".join(sys.argv[1:]))
     report(result, args.top)

@@ -1,6 +1,7 @@
-"""profile_lines' bookkeeping: numba's symbol names and samples placed in loaded functions."""
+"""profile_lines' bookkeeping: numba's symbol names, samples placed in loaded functions,
+and callgrind's instruction counts read back."""
 
-from benchmarks.profile_lines import locate, numba_name
+from benchmarks.profile_lines import callgrind_costs, locate, numba_name
 
 
 def test_numba_names_read_the_module_path_and_function_of_a_mangled_symbol():
@@ -15,7 +16,94 @@ def test_numba_names_read_the_module_path_and_function_of_a_mangled_symbol():
 def test_samples_land_in_the_function_whose_range_holds_them_at_its_section_offset():
     # f loaded at 100..200 from section offset 16, g at 300..350 from offset 0
     ranges = [(100, 200, "a.o", "f", 16), (300, 350, "a.o", "g", 0)]
-    samples = [(100, "?"), (199, "?"), (200, "libm"), (320, "?"), (50, "python"), (320, "?")]
+    samples = [(100, "?", 1), (199, "?", 1), (200, "libm", 1), (320, "?", 1),
+               (50, "python", 1), (320, "?", 1)]
     in_code, elsewhere = locate(samples, ranges)
     assert in_code == {(0, 16): 1, (0, 115): 1, (1, 20): 2}   # 199 - 100 + 16 = 115
     assert elsewhere == {"libm": 1, "python": 1}              # 200 is past f's last byte
+    # weighted samples (instruction counts) add their weights
+    in_code, elsewhere = locate([(101, "?", 7), (101, "?", 5), (60, "libc", 9)], ranges)
+    assert in_code == {(0, 17): 12} and elsewhere == {"libc": 9}
+
+
+CALLGRIND = """# callgrind format
+version: 1
+positions: instr
+events: Ir
+summary: 1234
+
+ob=(1) /usr/lib/libm.so.6
+fl=(1) ./s_sin.c
+fn=(7) __sin_fma
+0x1000 3
++4 2
+* 1
+fn=(8) 0x7f0000000000
+0x7f0000000000 10
++16 4
+calls=2 0x1000
++3 500
++2 6
+fn=(7)
+0x1010 8
+-12 1
+"""
+
+
+def test_callgrind_costs_read_positions_names_and_skip_the_inclusive_cost_of_calls():
+    # by hand: __sin_fma 0x1000 (3), 0x1004 (2, then 1 more at the same address); the
+    # JIT function 0x7f..00 (10), +16 (4); the call line at +3 = 0x...13 carries the
+    # callee's inclusive 500, not the site's own cost; +2 = 0x...15 (6); back in __sin_fma
+    # (its name given once, then by id) 0x1010 (8) and 0x1010 - 12 = 0x1004 (1)
+    assert callgrind_costs(CALLGRIND) == [
+        (0x1000, "__sin_fma", 3), (0x1004, "__sin_fma", 2), (0x1004, "__sin_fma", 1),
+        (0x7F0000000000, "0x7f0000000000", 10), (0x7F0000000010, "0x7f0000000000", 4),
+        (0x7F0000000015, "0x7f0000000000", 6),
+        (0x1010, "__sin_fma", 8), (0x1004, "__sin_fma", 1)]
+
+
+
+BUILD_PROBE = """
+import sys
+sys.path.insert(0, {root!r})
+if {patched}:
+    from benchmarks.profile_lines import ordinary_build
+    ordinary_build()
+from numba import njit
+
+@njit
+def helper(x):
+    return x * 3.0 + 1.0
+
+@njit
+def caller(x):
+    return helper(x) - helper(x + 1.0)
+
+caller(1.0)
+asm = next(iter(caller.inspect_asm().values()))
+body = asm.split("6callerB", 1)[1].split(".size", 1)[0]   # caller's own code
+print(sum(line.lstrip().startswith("call") for line in body.splitlines()))
+"""
+
+
+def test_the_profiled_build_inlines_as_the_ordinary_one_and_numba_debug_mode_does_not(tmp_path):
+    """With NUMBA_DEBUGINFO numba marks every function noinline, so a profile of its build
+    would count calls that ordinary code never makes; ``ordinary_build`` undoes that."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ, NUMBA_DEBUGINFO="1")
+    env.pop("NUMBA_DISABLE_JIT", None)
+
+    def calls(patched: bool) -> int:
+        probe = tmp_path / f"probe_{patched}.py"
+        probe.write_text(BUILD_PROBE.format(root=root, patched=patched))
+        out = subprocess.run([sys.executable, str(probe)], env=env, capture_output=True,
+                             text=True, check=True).stdout
+        return int(out.split()[-1])
+
+    assert calls(False) == 2   # numba's debug build: helper stays a call, twice
+    assert calls(True) == 0    # inlined, as without debug info
