@@ -107,3 +107,48 @@ def test_the_profiled_build_inlines_as_the_ordinary_one_and_numba_debug_mode_doe
 
     assert calls(False) == 2   # numba's debug build: helper stays a call, twice
     assert calls(True) == 0    # inlined, as without debug info
+
+
+FILE_PROBE = """
+import sys
+sys.path.insert(0, {root!r})
+if {patched}:
+    from benchmarks.profile_lines import ordinary_build
+    ordinary_build()
+from numba import njit
+from swarm.kernels.grid import cell_range
+from swarm.kernels.inlining import inlined
+
+box = inlined(cell_range)   # inlined by numba itself, into caller's IR
+
+@njit
+def caller(x):
+    return box(x, x, 0.5, (1.0, 2.0), 10, 10)
+
+caller(1.0)
+ir = next(iter(caller.inspect_llvm().values()))
+print(any("DIFile" in line and '"grid.py"' in line for line in ir.splitlines()))
+"""
+
+
+def test_the_lines_of_a_kernel_numba_inlines_itself_keep_their_own_file(tmp_path):
+    """Numba gives the lines of an ``inline='always'`` callee the caller's file; the
+    profiled build files them under the callee's (grid.py here)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ, NUMBA_DEBUGINFO="1", NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("NUMBA_DISABLE_JIT", None)
+
+    def names_grid(patched: bool) -> str:
+        probe = tmp_path / f"file_probe_{patched}.py"
+        probe.write_text(FILE_PROBE.format(root=root, patched=patched))
+        out = subprocess.run([sys.executable, str(probe)], env=env, capture_output=True,
+                             text=True, check=True).stdout
+        return out.split()[-1]
+
+    assert names_grid(False) == "False"
+    assert names_grid(True) == "True"
