@@ -215,6 +215,9 @@ def track_robot(i, wp, robots, cmd):
 _track_robot_inlined = inlined(track_robot)
 
 
+_clip_move_inlined = inlined(clip_move)
+
+
 @njit(cache=True, _nrt=False)
 def move_robot(i, wp, robots, obst, cand, n_cand, fresh):
     """Robot i's move against the walls, the obstacles and the candidate robots
@@ -225,9 +228,10 @@ def move_robot(i, wp, robots, obst, cand, n_cand, fresh):
     cs = robots.cs
     x = xy[i, 0]
     y = xy[i, 1]
-    x1, y1, th1, frac = clip_move(i, x, y, robots.theta[i], cs[i, 0], cs[i, 1], robots.v[i],
-                                  robots.omega[i], wp.dt, R, wp.width, wp.height,
-                                  obst.circles, obst.rects, xy, cand, n_cand)
+    x1, y1, th1, frac = _clip_move_inlined(i, x, y, robots.theta[i], cs[i, 0], cs[i, 1],
+                                           robots.v[i], robots.omega[i], wp.dt, R, wp.width,
+                                           wp.height, obst.circles, obst.rects, xy, cand,
+                                           n_cand)
     robots.start_xy[i, 0] = x
     robots.start_xy[i, 1] = y
     robots.start_cs[i, 0] = cs[i, 0]
