@@ -54,7 +54,7 @@ if str(ROOT) not in sys.path:
 
 import swarm  # noqa: E402
 from benchmarks.bench_scale import load_average, machine, resolve, scale_scenario  # noqa: E402
-from controllers.api import CMD_SENSE, params_to_array  # noqa: E402
+from controllers.api import CMD_SENSE, CMD_SIZE, params_to_array  # noqa: E402
 from swarm.kernels.grip import grip_all  # noqa: E402
 from swarm.kernels.sense import sense_all  # noqa: E402
 from swarm.params import steps_per  # noqa: E402
@@ -130,7 +130,7 @@ def _timed_advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgr
                   scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums, cmd)
         t2 = _rdtsc()
         for i in range(n):
-            for k in range(cmd.shape[1]):
+            for k in range(CMD_SIZE):
                 cmd[i, k] = np.nan
             cmd[i, CMD_SENSE] = wp.sense_mask
             status[4] = i

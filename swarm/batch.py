@@ -29,6 +29,7 @@ from numba import njit, types
 
 from swarm.controller import (
     CMD_SENSE,
+    CMD_SIZE,
     DECIDE_SIG,
     OPTIONAL_SENSES,
     BatchController,
@@ -71,7 +72,7 @@ def prepare_step(step, wp, robots, pucks, obst, pgrid, rgrid, scratch, mask_ones
               robots, pucks, obst, pgrid, rgrid, scratch.obs, scratch.ws, scratch.near,
               scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums, cmd)
     for i in range(cmd.shape[0]):
-        for k in range(cmd.shape[1]):
+        for k in range(CMD_SIZE):
             cmd[i, k] = math.nan
         cmd[i, CMD_SENSE] = wp.sense_mask
 

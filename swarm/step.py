@@ -45,6 +45,7 @@ from swarm.controller import (
     CMD_MODE,
     CMD_OMEGA,
     CMD_SENSE,
+    CMD_SIZE,
     CMD_SPEED,
     CMD_V,
     DECIDE_SIG,
@@ -123,7 +124,7 @@ def check_command(out, v_max, omega_max):
     """Fault code of a command (0 if valid)."""
     unwritten = True
     finite = True
-    for k in range(out.shape[0]):
+    for k in range(CMD_SIZE):   # every command row is CMD_SIZE long (Scratch.cmd)
         if k != CMD_SENSE and not math.isnan(out[k]):
             unwritten = False
         if not math.isfinite(out[k]):
@@ -401,7 +402,7 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
                       scratch.near, scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums,
                       cmd)
             for i in range(n):
-                for k in range(cmd.shape[1]):
+                for k in range(CMD_SIZE):
                     cmd[i, k] = math.nan            # a slot decide does not write is caught
                 cmd[i, CMD_SENSE] = wp.sense_mask   # every declared sense, unless cleared
                 status[4] = i
@@ -457,7 +458,7 @@ def decide_all_threads(decide, step, seed, wp, obs, memory, cparams, cmd, faults
     """The 'decide' stage over robots in parallel: robot i's command row, pre-filled as in
     the one-thread loop, then ``decide`` and the check; its fault code into faults[i]."""
     for i in prange(obs.shape[0]):
-        for k in range(cmd.shape[1]):
+        for k in range(CMD_SIZE):
             cmd[i, k] = math.nan
         cmd[i, CMD_SENSE] = wp.sense_mask
         decide(obs[i], memory[i], cparams, seed, np.int64(i), step, cmd[i])
