@@ -32,7 +32,7 @@ def stage_table(stages: dict) -> str:
 
 def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
                cost: dict | None = None, ab_physics: dict | None = None,
-               ab_threads: dict | None = None) -> str:
+               ab_threads: dict | None = None, ab_queries: dict | None = None) -> str:
     """The sections measured by the current benchmarks (engine peers, stages, threads)."""
     pe = engine.get("peers")
     m = engine["machine"]
@@ -109,7 +109,10 @@ def render_new(engine: dict, stages: dict, ab: dict | None, ctrl: dict,
                 "interference.", ""]
     for title, name, data in (("the speed work", "bench_ab.json", ab),
                               ("the gripper and steering revision (from commit acac092)",
-                               "bench_ab_physics.json", ab_physics)):
+                               "bench_ab_physics.json", ab_physics),
+                              ("the puck queries' empty rows, the inlined overlap test and the "
+                               "unrolled command rows, from the tree of the `bench_engine` run",
+                               "bench_ab_queries.json", ab_queries)):
         if not data:
             continue
         rounds = next(iter(data["controllers"].values()))["rounds"]
@@ -165,6 +168,8 @@ git archive <old commit> | (mkdir -p /tmp/before && tar -x -C /tmp/before)
 python benchmarks/bench_ab.py --before /tmp/before --out benchmarks/bench_ab.json
 # the same with <old commit> = acac092 (before the gripper and steering revision):
 #   --out benchmarks/bench_ab_physics.json
+# and with <old commit> = 784d30b (the tree bench_engine.json was measured on), --rounds 9:
+#   --out benchmarks/bench_ab_queries.json
 python benchmarks/run_digests.py --check benchmarks/results/run_digests.json   # identity
 python benchmarks/bench_scale.py --max-s 10 --out benchmarks/bench_scale.json
 python benchmarks/plot_scale.py benchmarks/bench_scale.json benchmarks/bench_scale.png
@@ -329,7 +334,8 @@ def main() -> None:
     opt = lambda name: load(name) if (HERE / name).exists() else None  # noqa: E731
     new = render_new(load("bench_engine.json"), load("bench_stages.json"), opt("bench_ab.json"),
                      load("bench_controllers.json"), opt("bench_cost_ratio.json"),
-                     opt("bench_ab_physics.json"), opt("bench_ab_threads.json"))
+                     opt("bench_ab_physics.json"), opt("bench_ab_threads.json"),
+                     opt("bench_ab_queries.json"))
     at = text.index("## Scale")
     text = text[:at] + new + "\n" + text[at:]
     if (HERE / "bench_python.json").exists():
