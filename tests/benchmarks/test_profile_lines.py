@@ -1,5 +1,11 @@
 """profile_lines' bookkeeping: numba's symbol names, samples placed in loaded functions,
-and callgrind's instruction counts read back."""
+callgrind's instruction counts read back, and the profiled build (inlined as an ordinary
+build, each line in its own file)."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 from benchmarks.profile_lines import callgrind_costs, locate, numba_name
 
@@ -63,12 +69,23 @@ def test_callgrind_costs_read_positions_names_and_skip_the_inclusive_cost_of_cal
 
 
 
+def probe_output(tmp_path, source: str, patched: bool) -> str:
+    """The last word a probe script prints, run in a fresh process with numba's debug
+    mode on and, if ``patched``, the profiler's ``ordinary_build`` applied first."""
+    root = str(Path(__file__).resolve().parents[2])
+    head = f"import sys\nsys.path.insert(0, {root!r})\n"
+    if patched:
+        head += "from benchmarks.profile_lines import ordinary_build\nordinary_build()\n"
+    script = tmp_path / f"probe_{patched}.py"
+    script.write_text(head + source)
+    env = dict(os.environ, NUMBA_DEBUGINFO="1", NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("NUMBA_DISABLE_JIT", None)
+    out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True,
+                         text=True, check=True).stdout
+    return out.split()[-1]
+
+
 BUILD_PROBE = """
-import sys
-sys.path.insert(0, {root!r})
-if {patched}:
-    from benchmarks.profile_lines import ordinary_build
-    ordinary_build()
 from numba import njit
 
 @njit
@@ -89,32 +106,11 @@ print(sum(line.lstrip().startswith("call") for line in body.splitlines()))
 def test_the_profiled_build_inlines_as_the_ordinary_one_and_numba_debug_mode_does_not(tmp_path):
     """With NUMBA_DEBUGINFO numba marks every function noinline, so a profile of its build
     would count calls that ordinary code never makes; ``ordinary_build`` undoes that."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    root = str(Path(__file__).resolve().parents[2])
-    env = dict(os.environ, NUMBA_DEBUGINFO="1")
-    env.pop("NUMBA_DISABLE_JIT", None)
-
-    def calls(patched: bool) -> int:
-        probe = tmp_path / f"probe_{patched}.py"
-        probe.write_text(BUILD_PROBE.format(root=root, patched=patched))
-        out = subprocess.run([sys.executable, str(probe)], env=env, capture_output=True,
-                             text=True, check=True).stdout
-        return int(out.split()[-1])
-
-    assert calls(False) == 2   # numba's debug build: helper stays a call, twice
-    assert calls(True) == 0    # inlined, as without debug info
+    assert probe_output(tmp_path, BUILD_PROBE, False) == "2"   # debug build: two calls
+    assert probe_output(tmp_path, BUILD_PROBE, True) == "0"    # inlined, as without debug
 
 
 FILE_PROBE = """
-import sys
-sys.path.insert(0, {root!r})
-if {patched}:
-    from benchmarks.profile_lines import ordinary_build
-    ordinary_build()
 from numba import njit
 from swarm.kernels.grid import cell_range
 from swarm.kernels.inlining import inlined
@@ -134,21 +130,5 @@ print(any("DIFile" in line and '"grid.py"' in line for line in ir.splitlines()))
 def test_the_lines_of_a_kernel_numba_inlines_itself_keep_their_own_file(tmp_path):
     """Numba gives the lines of an ``inline='always'`` callee the caller's file; the
     profiled build files them under the callee's (grid.py here)."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    root = str(Path(__file__).resolve().parents[2])
-    env = dict(os.environ, NUMBA_DEBUGINFO="1", NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    env.pop("NUMBA_DISABLE_JIT", None)
-
-    def names_grid(patched: bool) -> str:
-        probe = tmp_path / f"file_probe_{patched}.py"
-        probe.write_text(FILE_PROBE.format(root=root, patched=patched))
-        out = subprocess.run([sys.executable, str(probe)], env=env, capture_output=True,
-                             text=True, check=True).stdout
-        return out.split()[-1]
-
-    assert names_grid(False) == "False"
-    assert names_grid(True) == "True"
+    assert probe_output(tmp_path, FILE_PROBE, False) == "False"
+    assert probe_output(tmp_path, FILE_PROBE, True) == "True"
