@@ -1,5 +1,6 @@
-"""Where the compiled step spends its time, line by line: ``perf`` samples of a run, put
-on the source lines of the numba code they fell in.
+"""Where the compiled step spends its time, line by line: ``perf`` samples of a run (or,
+with ``--instructions``, callgrind's count of every instruction), put on the source lines
+of the numba code they fell in.
 
     python benchmarks/profile_lines.py                                   # canonical, random_walk
     python benchmarks/profile_lines.py --controller immune_amygdala_advisor --seconds 30
@@ -93,8 +94,9 @@ def ordinary_build() -> None:
     ``max``, ``int``) a call. Here the functions inline as they would and the flags are
     the ordinary ones. And numba gives each line only a number, in the file of the
     function being compiled: the kernels it inlines itself (``inline='always'``, and the
-    step loop's copies of the kernels) would be read as lines of the loop's file. Each
-    line is placed in a scope of its own file instead (a ``DILexicalBlockFile``)."""
+    ``inlining.inlined`` forms the step loop calls) would be read as lines of the loop's
+    file. Each line is placed in a scope of its own file instead (a
+    ``DILexicalBlockFile``)."""
     from numba.core import config, cpu, debuginfo, lowering
 
     finalize = cpu.CPUTargetOptions.finalize
