@@ -54,7 +54,7 @@ if str(ROOT) not in sys.path:
 
 import swarm  # noqa: E402
 from benchmarks.bench_scale import load_average, machine, resolve, scale_scenario  # noqa: E402
-from controllers.api import CMD_SENSE, CMD_SIZE, params_to_array  # noqa: E402
+from controllers.api import params_to_array  # noqa: E402
 from swarm.kernels.grip import grip_all  # noqa: E402
 from swarm.kernels.sense import sense_all  # noqa: E402
 from swarm.params import steps_per  # noqa: E402
@@ -69,6 +69,7 @@ from swarm.step import (  # noqa: E402
     compiled_advance,
     make_thread_scratch,
     move_all,
+    prefill_command,
     track_all,
 )
 
@@ -130,9 +131,7 @@ def _timed_advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgr
                   scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums, cmd)
         t2 = _rdtsc()
         for i in range(n):
-            for k in range(CMD_SIZE):
-                cmd[i, k] = np.nan
-            cmd[i, CMD_SENSE] = wp.sense_mask
+            prefill_command(cmd[i], wp.sense_mask)
             status[4] = i
             status[5] = step
             decide(obs[i], memory[i], cparams, seed, i, step, cmd[i])

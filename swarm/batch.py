@@ -21,15 +21,12 @@ the same decisions give identical runs (``random_walk_numpy``, tested).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 from numba import njit, types
 
 from swarm.controller import (
-    CMD_SENSE,
-    CMD_SIZE,
     DECIDE_SIG,
     OPTIONAL_SENSES,
     BatchController,
@@ -46,6 +43,7 @@ from swarm.step import (
     check_command,
     entry_point,
     move_all,
+    prefill_command,
     track_all,
 )
 
@@ -72,9 +70,7 @@ def prepare_step(step, wp, robots, pucks, obst, pgrid, rgrid, scratch, mask_ones
               robots, pucks, obst, pgrid, rgrid, scratch.obs, scratch.ws, scratch.near,
               scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums, cmd)
     for i in range(cmd.shape[0]):
-        for k in range(CMD_SIZE):
-            cmd[i, k] = math.nan
-        cmd[i, CMD_SENSE] = wp.sense_mask
+        prefill_command(cmd[i], wp.sense_mask)
 
 
 @njit(cache=True, _nrt=False)

@@ -120,6 +120,17 @@ class Scratch(NamedTuple):
 
 
 @njit(cache=True, _nrt=False)
+def prefill_command(out, sense_mask):
+    """A command row as ``decide`` receives it: NaN in every slot (one it leaves unwritten
+    is caught by ``check_command``) and every declared sense requested (unless cleared).
+    Over the constant ``CMD_SIZE``, which every command row has (``Scratch.cmd``), so the
+    compiler unrolls it."""
+    for k in range(CMD_SIZE):
+        out[k] = math.nan
+    out[CMD_SENSE] = sense_mask
+
+
+@njit(cache=True, _nrt=False)
 def check_command(out, v_max, omega_max):
     """Fault code of a command (0 if valid)."""
     unwritten = True
@@ -402,9 +413,7 @@ def _advance_py(decide, step0, n_steps, seed, wp, robots, pucks, obst, pgrid, rg
                       scratch.near, scratch.conc_dirs, scratch.conc_spans, scratch.conc_sums,
                       cmd)
             for i in range(n):
-                for k in range(CMD_SIZE):
-                    cmd[i, k] = math.nan            # a slot decide does not write is caught
-                cmd[i, CMD_SENSE] = wp.sense_mask   # every declared sense, unless cleared
+                prefill_command(cmd[i], wp.sense_mask)
                 status[4] = i
                 status[5] = step
                 decide(obs[i], memory[i], cparams, seed, i, period, cmd[i])
@@ -458,9 +467,7 @@ def decide_all_threads(decide, step, seed, wp, obs, memory, cparams, cmd, faults
     """The 'decide' stage over robots in parallel: robot i's command row, pre-filled as in
     the one-thread loop, then ``decide`` and the check; its fault code into faults[i]."""
     for i in prange(obs.shape[0]):
-        for k in range(CMD_SIZE):
-            cmd[i, k] = math.nan
-        cmd[i, CMD_SENSE] = wp.sense_mask
+        prefill_command(cmd[i], wp.sense_mask)
         decide(obs[i], memory[i], cparams, seed, np.int64(i), step, cmd[i])
         faults[i] = check_command(cmd[i], wp.v_max, wp.omega_max)
 
