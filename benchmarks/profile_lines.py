@@ -6,6 +6,8 @@ of the numba code they fell in.
     python benchmarks/profile_lines.py --controller immune_amygdala_advisor --seconds 30
     python benchmarks/profile_lines.py --robots 10000 --set time.limit_s=30 --out /tmp/p.json
     python benchmarks/profile_lines.py --instructions --set time.limit_s=600  # exact counts
+    python benchmarks/profile_lines.py --instructions --misses --robots 10000 \
+        --set pucks.grid_rows=250 --set pucks.grid_cols=400 --set time.limit_s=6
 
 A developer's tool beside ``bench_stages`` (which times whole stages): it needs Linux
 ``perf`` (sampling the CPU clock, so it works in VMs without hardware counters) and
@@ -27,9 +29,12 @@ budget) under valgrind's callgrind instead, and every executed instruction is co
 on its line: exact and deterministic, the same on a quiet machine and a busy one, so
 two versions of a kernel compare by counts where timings would drown in noise (an
 instruction is not a nanosecond: a cache miss costs hundreds of cycles and counts
-once). Callgrind slows the child about fifty times; code outside the loaded numba
-functions (numba's loading, Python) is listed apart, by symbol, as with perf. Both
-children are told this machine's CPU (``NUMBA_CPU_NAME``, ``NUMBA_CPU_FEATURES``):
+once). ``--misses`` counts those instead: the data reads that miss a simulated L2 of
+this machine's size (callgrind's cache simulation; exact for the simulated cache, a
+model of the real one), line by line, for large worlds whose cost is memory. Callgrind
+slows the child about fifty times (a hundred with the cache simulation); code outside
+the loaded numba functions (numba's loading, Python) is listed apart, by symbol, as
+with perf. Both children are told this machine's CPU (``NUMBA_CPU_NAME``, ``NUMBA_CPU_FEATURES``):
 valgrind shows its guest another one, and numba would otherwise recompile the engine
 under valgrind for that CPU.
 
@@ -64,6 +69,10 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = Path(tempfile.gettempdir()) / "swarm-profile-lines-cache"
 TOOLS = ("nm", "addr2line", "readelf")   # and perf, or valgrind with --instructions
+# --misses: callgrind's cache simulation with this machine's per-core data caches (AMD
+# EPYC, Zen 2): a read that misses L2 goes to the shared L3 or memory
+L1_BYTES = 32 * 1024
+L2_BYTES = 512 * 1024
 
 
 # ---- the profiled child ---------------------------------------------------------------
@@ -246,19 +255,26 @@ def perf_samples(perf_data: Path) -> list[tuple[int, str, int]]:
     return samples
 
 
-def callgrind_costs(text: str) -> list[tuple[int, str, int]]:
-    """(instruction address, function, instructions executed there) from a callgrind
-    profile written with ``--dump-instr=yes --dump-line=no`` (positions: instr).
+def callgrind_costs(text: str, event: str = "Ir") -> list[tuple[int, str, int]]:
+    """(instruction address, function, count of ``event`` there) from a callgrind
+    profile written with ``--dump-instr=yes --dump-line=no`` (positions: instr); the
+    events are named on its ``events:`` line (``Ir`` instructions; with the cache
+    simulation also ``D1mr``, ``DLmr``, ...).
 
-    A cost line is ``position cost``, the position absolute (``0x...``), relative to the
-    previous line's (``+n``, ``-n``) or the same (``*``). The line after ``calls=`` is the
-    call's inclusive cost, at the call site: it moves the position but is not the site's
-    own cost. Function names are compressed to ``(id)`` after their first use."""
+    A cost line is ``position cost...``, the position absolute (``0x...``), relative to
+    the previous line's (``+n``, ``-n``) or the same (``*``); trailing zero costs may be
+    left out. The line after ``calls=`` is the call's inclusive cost, at the call site: it
+    moves the position but is not the site's own cost. Function names are compressed to
+    ``(id)`` after their first use."""
     names: dict[str, str] = {}
     fn, pos, after_call = "?", 0, False
+    column = 0
     costs = []
     for line in text.splitlines():
         if not line or line[0] in "#":
+            continue
+        if line.startswith("events:"):
+            column = line.split()[1:].index(event)
             continue
         head = line[0]
         if head == "0" or head in "+-*":
@@ -274,7 +290,9 @@ def callgrind_costs(text: str) -> list[tuple[int, str, int]]:
             if after_call:
                 after_call = False
             elif rest:
-                costs.append((pos, fn, int(rest.split()[0])))
+                fields = rest.split()
+                if column < len(fields) and fields[column] != "0":
+                    costs.append((pos, fn, int(fields[column])))
         elif line.startswith("fn="):
             ref, _, name = line[3:].partition(" ")
             if name:
@@ -361,6 +379,10 @@ def main() -> None:
     ap.add_argument("--frequency", type=int, default=4999, help="samples per second")
     ap.add_argument("--instructions", action="store_true",
                     help="count every instruction with valgrind's callgrind instead of sampling")
+    ap.add_argument("--misses", action="store_true",
+                    help="with --instructions: count the data reads that miss a simulated "
+                         f"{L2_BYTES // 1024} KiB L2 cache (callgrind's cache simulation) "
+                         "instead of instructions")
     ap.add_argument("--runs", type=int, default=1,
                     help="whole runs counted with --instructions (seeds 1, 2, 3, 1, ...)")
     ap.add_argument("--top", type=int, default=40)
@@ -374,6 +396,8 @@ def main() -> None:
         return
     if args.runs < 1:
         sys.exit(f"--runs must be >= 1 (got {args.runs})")
+    if args.misses and not args.instructions:
+        sys.exit("--misses needs --instructions (it counts under callgrind)")
     tools = TOOLS + (("valgrind",) if args.instructions else ("perf",))
     missing = [t for t in tools if shutil.which(t) is None]
     if missing:
@@ -389,9 +413,11 @@ def main() -> None:
         subprocess.run(base + ["--warm-only"], env=env, check=True)   # fills the debug cache
         data = work / ("callgrind.out" if args.instructions else "perf.data")
         if args.instructions:
+            cache = ["--cache-sim=yes", f"--D1={L1_BYTES},8,64", f"--LL={L2_BYTES},8,64"] \
+                if args.misses else []
             rec = subprocess.run(["valgrind", "--tool=callgrind", "--dump-instr=yes",
                                   "--dump-line=no", f"--callgrind-out-file={data}", "-q"]
-                                 + base, env=env)
+                                 + cache + base, env=env)
         else:
             rec = subprocess.run(["perf", "record", "-q", "-e", "cpu-clock", "-F",
                                   str(args.frequency), "-o", str(data), "--"] + base, env=env)
@@ -400,9 +426,12 @@ def main() -> None:
                      "perf record failed: sampling needs kernel.perf_event_paranoid <= 2 "
                      "for one's own processes (or root); see `perf record` above")
         meta = json.loads((work / "libs.json").read_text())
-        samples = callgrind_costs(data.read_text()) if args.instructions else perf_samples(data)
+        samples = callgrind_costs(data.read_text(), "DLmr" if args.misses else "Ir") \
+            if args.instructions else perf_samples(data)
         result = attribute(samples, meta["libs"])
-    result.update(unit="instructions" if args.instructions else "samples",
+    unit = "simulated L2 read misses" if args.misses else \
+        "instructions" if args.instructions else "samples"
+    result.update(unit=unit,
                   controller=args.controller, robots=args.robots or "canonical", set=args.set,
                   seconds=args.seconds, runs=meta["runs"],
                   command="python benchmarks/profile_lines.py " + " ".join(sys.argv[1:]))

@@ -68,6 +68,28 @@ def test_callgrind_costs_read_positions_names_and_skip_the_inclusive_cost_of_cal
         (0x1010, "__sin_fma", 8), (0x1004, "__sin_fma", 1)]
 
 
+CALLGRIND_CACHE = """# callgrind format
+version: 1
+positions: instr
+events: Ir Dr Dw I1mr D1mr D1mw ILmr DLmr DLmw
+fn=(1) 0x7f0000000000
+0x7f0000000000 5 1 0 0 1 0 0 1
++4 3 2
++4 2 1 0 0 1 0 0 0 0
+calls=1 0x1000
++3 90 9 0 0 4 0 0 3
+* 4 1 1 0 1 1 0 1 1
+"""
+
+
+def test_callgrind_costs_read_the_named_event_and_trailing_zeros():
+    # DLmr is the eighth column: 1 at 0x...00; the line at +4 stops after Dr (DLmr 0); +8
+    # has an explicit 0; the call's inclusive 3 is not the site's; then 1 at 0x...0b
+    assert callgrind_costs(CALLGRIND_CACHE, "DLmr") == [
+        (0x7F0000000000, "0x7f0000000000", 1), (0x7F000000000B, "0x7f0000000000", 1)]
+    assert [c for _, _, c in callgrind_costs(CALLGRIND_CACHE, "Dr")] == [1, 2, 1, 1]
+
+
 
 def probe_output(tmp_path, source: str, patched: bool) -> str:
     """The last word a probe script prints, run in a fresh process with numba's debug
