@@ -71,9 +71,6 @@ MAX_STEPS = 1.0e9
 MAX_THREADS = 256
 #: robot-steps of one run (robots x steps; about 10 h at ~360 ns per robot-step).
 MAX_ROBOT_STEPS = 1.0e11
-#: pairs of discs tested when robots and pucks are placed at random (each placement
-#: tests the earlier ones: about count**2 / 2 pairs per kind).
-MAX_PLACEMENT_PAIRS = 1.0e8
 #: area fraction discs can cover at most (hexagonal packing, pi / sqrt(12)).
 MAX_PACKING = math.pi / math.sqrt(12.0)
 #: bytes a run may hold in memory (world, grids and records): 8 GiB.
@@ -353,7 +350,6 @@ class Cost(NamedTuple):
     steps: int
     robot_steps: float
     memory_bytes: float
-    placement_pairs: float = 0.0
 
 
 def puck_count(s: Scenario) -> int:
@@ -383,11 +379,7 @@ def estimate_cost(s: Scenario) -> Cost:
     puck_bytes = max(p, 1) * 8 * 12 + max(p, PUCK_GRID_MIN_CELLS) * 4 * \
         s.engine.puck_cell_capacity
     record_bytes = records * (n * 4 * 8 + p * (2 * 8 + 3 * 4))
-    random_robots = n if s.robots.start_poses is None else 0
-    random_pucks = p if s.pucks.layout == "random" else 0
-    pairs = (random_robots ** 2 + random_pucks ** 2) / 2.0
-    return Cost(int(steps), float(steps) * n, float(robot_bytes + puck_bytes + record_bytes),
-                pairs)
+    return Cost(int(steps), float(steps) * n, float(robot_bytes + puck_bytes + record_bytes))
 
 
 def check_cost(s: Scenario) -> None:
@@ -403,11 +395,6 @@ def check_cost(s: Scenario) -> None:
             raise ValueError(f"{what}.count: could not place {count} {what} of radius {radius} m "
                              f"without overlap: they would cover {cover:.3g} of the {w} x {h} m "
                              f"arena, more than discs can ({MAX_PACKING:.3f})")
-    if c.placement_pairs > MAX_PLACEMENT_PAIRS:
-        raise ValueError(f"run cost: placing {s.robots.count} robots and the pucks at random "
-                         f"tests about {c.placement_pairs:.3g} pairs, over the limit of "
-                         f"{MAX_PLACEMENT_PAIRS:.3g}; give robots.start_poses, use the grid or "
-                         "custom puck layout, or place fewer")
     if c.robot_steps > MAX_ROBOT_STEPS:
         raise ValueError(f"run cost: {s.robots.count} robots x {c.steps} steps = "
                          f"{c.robot_steps:.3g} robot-steps exceed the limit of "
