@@ -230,29 +230,33 @@ def puck_grid_build(counts, items, slot, extra, shape, cell, row_prefix, puck_xy
 
 
 @njit(cache=True, _nrt=False, inline='always')
-def pucks_around(x, y, reach, g_extra, g_counts, g_prefix, g_items, g_shape, g_cell, out):
+def pucks_around(x, y, reach, pgrid, out):
     """Candidate floor pucks for a query of radius ``reach`` around (x, y).
 
     Writes puck indices into ``out`` and returns how many: the pucks of the cells
     the disc touches, then the extra pucks of full cells (none unless the grid has
     overflowed since it was built). Callers filter by exact distance; the order of
     candidates is not defined, so callers break ties by puck index. A row of the box
-    whose cells hold no puck (``g_prefix``, the row prefix counts) is skipped whole:
-    most are, where pucks lie in a few piles.
+    whose cells hold no puck (the row prefix counts) is skipped whole: most are, where
+    pucks lie in a few piles.
     """
+    counts = pgrid.counts
+    items = pgrid.items
+    prefix = pgrid.row_prefix
+    shape = pgrid.shape
     n = 0
-    nx = g_shape[0]
-    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, g_cell, nx, g_shape[1])
+    nx = shape[0]
+    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, pgrid.cell, nx, shape[1])
     for cy in range(cy0, cy1 + 1):
-        if g_prefix[cy, cx1 + 1] == g_prefix[cy, cx0]:
+        if prefix[cy, cx1 + 1] == prefix[cy, cx0]:
             continue
         for cx in range(cx0, cx1 + 1):
             cc = cy * nx + cx
-            for a in range(g_counts[cc]):
-                out[n] = g_items[cc, a]
+            for a in range(counts[cc]):
+                out[n] = items[cc, a]
                 n += 1
-    for a in range(g_shape[4]):
-        out[n] = g_extra[a]
+    for a in range(shape[4]):
+        out[n] = pgrid.extra[a]
         n += 1
     return n
 

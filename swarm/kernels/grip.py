@@ -83,9 +83,7 @@ def is_covered(q, wp, pucks, pgrid, buf):
     puck_xy = pucks.xy
     puck_level = pucks.level
     stack_dist = wp.stack_dist
-    n_near = pucks_around(puck_xy[q, 0], puck_xy[q, 1], stack_dist, pgrid.extra,
-                          pgrid.counts, pgrid.row_prefix, pgrid.items, pgrid.shape,
-                          pgrid.cell, buf)
+    n_near = pucks_around(puck_xy[q, 0], puck_xy[q, 1], stack_dist, pgrid, buf)
     lim2 = stack_dist * stack_dist
     for a in range(n_near):
         o = buf[a]
@@ -154,8 +152,7 @@ def stack_level(gx, gy, stack_dist, puck_xy, puck_level, near, n_near):
 @njit(cache=True, _nrt=False)
 def _queue_above(x, y, level, wp, pucks, pgrid, near, queue, n_queue):
     """Add to the queue the floor pucks overlapping (x, y) that lie above ``level``."""
-    n_near = pucks_around(x, y, wp.stack_dist, pgrid.extra, pgrid.counts, pgrid.row_prefix,
-                          pgrid.items, pgrid.shape, pgrid.cell, near)
+    n_near = pucks_around(x, y, wp.stack_dist, pgrid, near)
     lim2 = wp.stack_dist * wp.stack_dist
     for a in range(n_near):
         o = near[a]
@@ -198,8 +195,7 @@ def settle(x, y, level, wp, pucks, pgrid, near, queue):
         p = queue[k]
         n_queue -= 1
         queue[k] = queue[n_queue]
-        n_near = pucks_around(pxy[p, 0], pxy[p, 1], wp.stack_dist, pgrid.extra, pgrid.counts,
-                              pgrid.row_prefix, pgrid.items, pgrid.shape, pgrid.cell, near)
+        n_near = pucks_around(pxy[p, 0], pxy[p, 1], wp.stack_dist, pgrid, near)
         top = -1
         for a in range(n_near):
             o = near[a]
@@ -235,8 +231,7 @@ def _put_down_all(i, gx, gy, wp, robots, pucks, pgrid, near):
     """Every held puck down at (gx, gy), each on top of what it overlaps."""
     for a in range(robots.holding[i]):
         q = robots.held[i, a]
-        n_near = pucks_around(gx, gy, wp.stack_dist, pgrid.extra, pgrid.counts,
-                              pgrid.row_prefix, pgrid.items, pgrid.shape, pgrid.cell, near)
+        n_near = pucks_around(gx, gy, wp.stack_dist, pgrid, near)
         lvl = stack_level(gx, gy, wp.stack_dist, pucks.xy, pucks.level, near, n_near)
         pucks.holder[q] = -1
         pucks.level[q] = lvl
@@ -266,8 +261,7 @@ def _sweep(i, beckers, cap, wp, robots, pucks, obst, pgrid, events, near, queue)
     gy0 = y + m * s
     sigma_min = 0.0
     while True:
-        n_near = pucks_around(gx0, gy0, reach, pgrid.extra, pgrid.counts, pgrid.row_prefix,
-                              pgrid.items, pgrid.shape, pgrid.cell, near)
+        n_near = pucks_around(gx0, gy0, reach, pgrid, near)
         q, sq = first_entry(x, y, c, s, v, w, T, sigma_min, wp, pucks, pgrid, near, n_near,
                             queue)
         if q < 0:

@@ -349,12 +349,7 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
     holder = pucks.holder
     circles = obst.circles
     rects = obst.rects
-    g_extra = pgrid.extra
-    g_counts = pgrid.counts
-    g_prefix = pgrid.row_prefix
-    g_items = pgrid.items
     g_shape = pgrid.shape
-    g_cell = pgrid.cell
     r_start = rgrid.start
     r_items = rgrid.items
     r_shape = rgrid.shape
@@ -378,15 +373,14 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
         # small against the arena (or there are many pucks), else all pucks
         many = puck_xy.shape[0] >= wp.conc_grid_min_pucks and g_shape[2] == 0
         if wp.conc_range < math.inf and g_shape[2] == 0 and (many or wp.conc_local != 0.0):
-            n_near = pucks_around(x, y, wp.conc_range, g_extra, g_counts, g_prefix, g_items,
-                                  g_shape, g_cell, near)
+            n_near = pucks_around(x, y, wp.conc_range, pgrid, near)
             concentration_counts_near(x, y, c, s, edges, lookup, wp.conc_range, puck_xy,
                                       near, n_near, conc_sums, obs, i)
         elif many and pgrid.sorted_xy.shape[0] == puck_xy.shape[0]:
-            puck_grid_sort(g_counts, g_items, g_shape, pgrid.row_prefix, puck_xy,
+            puck_grid_sort(pgrid.counts, pgrid.items, g_shape, pgrid.row_prefix, puck_xy,
                            pgrid.sorted_xy, pgrid.sorted_base, pgrid.sorted_at,
                            pgrid.sorted_cum)
-            concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, g_cell,
+            concentration_counts_grid(x, y, c, s, edges, lookup, g_shape, pgrid.cell,
                                       pgrid.row_prefix, pgrid.sorted_xy, pgrid.sorted_base,
                                       pgrid.sorted_cum, conc_dirs, conc_spans, near,
                                       conc_sums, obs, i)
@@ -407,15 +401,13 @@ def sense_robot(i, step, wp, sector_geom, edges, lookup, robots, pucks, obst, pg
     half_len = 0.5 * wp.ahead_reach
     reach = math.sqrt(half_len * half_len + far * far * wp.ahead_tan * wp.ahead_tan) + \
         robots.period_move_time[i] * abs(rv[i]) + wp.control_dt * abs(romega[i]) * mid
-    n_near = pucks_around(x + mid * c, y + mid * s, reach, g_extra, g_counts, g_prefix,
-                          g_items, g_shape, g_cell, near)
+    n_near = pucks_around(x + mid * c, y + mid * s, reach, pgrid, near)
     n_ahead, nearest = puck_ahead(i, x, y, c, s, wp, robots, puck_xy, near, n_near)
     obs[i, OBS_PUCK_AHEAD] = n_ahead
     if nearest >= 0 and (wanted & SENSE_BIT_CLUSTER_AHEAD) != 0:
         qx = puck_xy[nearest, 0]
         qy = puck_xy[nearest, 1]
-        n_near = pucks_around(qx, qy, wp.cluster_dist, g_extra, g_counts, g_prefix, g_items,
-                              g_shape, g_cell, near)
+        n_near = pucks_around(qx, qy, wp.cluster_dist, pgrid, near)
         obs[i, OBS_CLUSTER_AHEAD] = pucks_within(qx, qy, wp.cluster_dist, puck_xy, near,
                                                  n_near)
     else:

@@ -23,7 +23,7 @@ def grid(n_pucks: int, capacity: int):
 
 def around(g, x, y, reach):
     out = np.zeros(max(g.slot.shape[0], 1), np.int32)
-    n = pucks_around(x, y, reach, g.extra, g.counts, g.row_prefix, g.items, g.shape, g.cell, out)
+    n = pucks_around(x, y, reach, g, out)
     return out[:n].tolist()
 
 
