@@ -34,9 +34,11 @@ this machine's size (callgrind's cache simulation; exact for the simulated cache
 model of the real one), line by line, for large worlds whose cost is memory. Callgrind
 slows the child about fifty times (a hundred with the cache simulation); code outside
 the loaded numba functions (numba's loading, Python) is listed apart, by symbol, as
-with perf. Both children are told this machine's CPU (``NUMBA_CPU_NAME``, ``NUMBA_CPU_FEATURES``):
-valgrind shows its guest another one, and numba would otherwise recompile the engine
-under valgrind for that CPU.
+with perf. Both children are told the CPU to build for (``NUMBA_CPU_NAME``,
+``NUMBA_CPU_FEATURES``): valgrind shows its guest another one, and numba would otherwise
+recompile the engine under valgrind for that CPU. It is this machine's CPU, less the
+instruction sets valgrind cannot run (AVX-512 on recent x86: the host's own build then
+dies of an illegal instruction under valgrind); ``cpu_for`` says which.
 
 Read the numbers as shares of the samples in compiled code. They are samples, so a
 line's share is known to about sqrt(count) samples, and an expensive instruction's cost
@@ -69,10 +71,10 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = Path(tempfile.gettempdir()) / "swarm-profile-lines-cache"
 TOOLS = ("nm", "addr2line", "readelf")   # and perf, or valgrind with --instructions
-# --misses: callgrind's cache simulation with this machine's per-core data caches (AMD
-# EPYC, Zen 2): a read that misses L2 goes to the shared L3 or memory
-L1_BYTES = 32 * 1024
-L2_BYTES = 512 * 1024
+# --misses: callgrind's cache simulation with this machine's per-core data caches, read
+# from sysfs (``per_core_caches``); a read that misses L2 goes to the shared L3 or memory.
+# Where sysfs does not say: a Zen 2 core's (32 KiB 8-way L1d, 512 KiB 8-way L2)
+FALLBACK_CACHES = {"L1": (32 * 1024, 8, 64), "L2": (512 * 1024, 8, 64)}
 
 
 # ---- the profiled child ---------------------------------------------------------------
@@ -356,16 +358,52 @@ def report(result: dict, top: int) -> None:
 
 # ---- the parent ----------------------------------------------------------------------
 
-def host_cpu() -> dict[str, str]:
+def per_core_caches(sysfs: Path = Path("/sys/devices/system/cpu/cpu0/cache")
+                    ) -> dict[str, tuple[int, int, int]]:
+    """(bytes, ways, line bytes) of the first core's L1 data cache and L2, as callgrind's
+    ``--D1`` and ``--LL`` take them; ``FALLBACK_CACHES`` for what sysfs does not list."""
+    found = dict(FALLBACK_CACHES)
+    for index in sorted(sysfs.glob("index*")):
+        try:
+            level = int((index / "level").read_text())
+            kind = (index / "type").read_text().strip()
+            size = (index / "size").read_text().strip()
+            ways = int((index / "ways_of_associativity").read_text())
+            line = int((index / "coherency_line_size").read_text())
+        except (OSError, ValueError):
+            continue
+        scale = {"K": 1024, "M": 1024 ** 2}.get(size[-1:], 1)
+        nbytes = int(size.rstrip("KM")) * scale
+        if (level, kind) in ((1, "Data"), (2, "Unified")):
+            found[f"L{level}"] = (nbytes, ways, line)
+    return found
+
+
+def host_cpu(runnable_by_valgrind: bool = False) -> dict[str, str]:
     """``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` naming this machine's CPU, unless
     set already. Valgrind shows its guest another CPU (``haswell`` for a ``znver2``):
     numba, whose cache is keyed by the CPU, would miss the cache the first child filled,
-    recompile everything under valgrind, and the code counted would be that CPU's build."""
+    recompile everything under valgrind, and the code counted would be that CPU's build.
+    With ``runnable_by_valgrind`` every feature the guest lacks is turned off (``cpu_for``)."""
     from llvmlite import binding
 
-    return {"NUMBA_CPU_NAME": os.environ.get("NUMBA_CPU_NAME", binding.get_host_cpu_name()),
-            "NUMBA_CPU_FEATURES": os.environ.get("NUMBA_CPU_FEATURES",
-                                                 binding.get_host_cpu_features().flatten())}
+    name = os.environ.get("NUMBA_CPU_NAME", binding.get_host_cpu_name())
+    features = os.environ.get("NUMBA_CPU_FEATURES", binding.get_host_cpu_features().flatten())
+    if runnable_by_valgrind and "NUMBA_CPU_FEATURES" not in os.environ:
+        probe = subprocess.run(["valgrind", "-q", sys.executable, "-c",
+                                "from llvmlite import binding as b; "
+                                "print(b.get_host_cpu_features().flatten())"],
+                               capture_output=True, text=True, check=True)
+        features = cpu_for(features, probe.stdout.split()[-1])
+    return {"NUMBA_CPU_NAME": name, "NUMBA_CPU_FEATURES": features}
+
+
+def cpu_for(host: str, guest: str) -> str:
+    """The host's LLVM feature string (``+avx2,-avx512f,...``) less every feature that
+    ``guest`` does not have: code built for it runs on both."""
+    has = {f[1:] for f in guest.split(",") if f.startswith("+")}
+    return ",".join(f if f[0] == "-" or f[1:] in has else "-" + f[1:]
+                    for f in host.split(",") if f)
 
 
 def main() -> None:
@@ -381,7 +419,7 @@ def main() -> None:
                     help="count every instruction with valgrind's callgrind instead of sampling")
     ap.add_argument("--misses", action="store_true",
                     help="with --instructions: count the data reads that miss a simulated "
-                         f"{L2_BYTES // 1024} KiB L2 cache (callgrind's cache simulation) "
+                         "L2 cache of this machine's size (callgrind's cache simulation) "
                          "instead of instructions")
     ap.add_argument("--runs", type=int, default=1,
                     help="whole runs counted with --instructions (seeds 1, 2, 3, 1, ...)")
@@ -403,7 +441,8 @@ def main() -> None:
     if missing:
         sys.exit(f"profile_lines needs {', '.join(missing)} on the PATH "
                  "(Linux perf or valgrind, binutils)")
-    env = dict(os.environ, NUMBA_DEBUGINFO="1", NUMBA_CACHE_DIR=str(CACHE), **host_cpu())
+    env = dict(os.environ, NUMBA_DEBUGINFO="1", NUMBA_CACHE_DIR=str(CACHE),
+               **host_cpu(runnable_by_valgrind=args.instructions))
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         base = [sys.executable, __file__, "--child", "--workdir", str(work),
@@ -413,7 +452,9 @@ def main() -> None:
         subprocess.run(base + ["--warm-only"], env=env, check=True)   # fills the debug cache
         data = work / ("callgrind.out" if args.instructions else "perf.data")
         if args.instructions:
-            cache = ["--cache-sim=yes", f"--D1={L1_BYTES},8,64", f"--LL={L2_BYTES},8,64"] \
+            caches = per_core_caches()
+            cache = ["--cache-sim=yes"] + [f"--{flag}={','.join(map(str, caches[level]))}"
+                                           for flag, level in (("D1", "L1"), ("LL", "L2"))] \
                 if args.misses else []
             rec = subprocess.run(["valgrind", "--tool=callgrind", "--dump-instr=yes",
                                   "--dump-line=no", f"--callgrind-out-file={data}", "-q"]
@@ -431,6 +472,9 @@ def main() -> None:
         result = attribute(samples, meta["libs"])
     unit = "simulated L2 read misses" if args.misses else \
         "instructions" if args.instructions else "samples"
+    if args.misses:
+        l2 = per_core_caches()["L2"]
+        unit += f" ({l2[0] // 1024} KiB, {l2[1]}-way)"
     result.update(unit=unit,
                   controller=args.controller, robots=args.robots or "canonical", set=args.set,
                   seconds=args.seconds, runs=meta["runs"],

@@ -7,7 +7,14 @@ import subprocess
 import sys
 from pathlib import Path
 
-from benchmarks.profile_lines import callgrind_costs, locate, numba_name
+from benchmarks.profile_lines import (
+    FALLBACK_CACHES,
+    callgrind_costs,
+    cpu_for,
+    locate,
+    numba_name,
+    per_core_caches,
+)
 
 
 def test_numba_names_read_the_module_path_and_function_of_a_mangled_symbol():
@@ -54,6 +61,30 @@ fn=(7)
 0x1010 8
 -12 1
 """
+
+
+def test_the_counted_build_drops_the_features_valgrind_lacks_and_keeps_the_rest():
+    host = "+64bit,+avx2,+avx512f,+avx512vl,-sse4a,+fma,+gfni"
+    guest = "+64bit,+avx2,-avx512f,-avx512vl,+sse4a,+fma,-gfni"
+    # what the host lacks stays off even where the guest has it (sse4a)
+    assert cpu_for(host, guest) == "+64bit,+avx2,-avx512f,-avx512vl,-sse4a,+fma,-gfni"
+    assert cpu_for(host, host) == host
+
+
+def test_the_simulated_caches_are_read_from_sysfs_with_a_fallback(tmp_path):
+    def index(k, level, kind, size, ways):
+        d = tmp_path / f"index{k}"
+        d.mkdir()
+        for name, value in (("level", level), ("type", kind), ("size", size),
+                            ("ways_of_associativity", ways), ("coherency_line_size", 64)):
+            (d / name).write_text(f"{value}\n")
+
+    index(0, 1, "Data", "48K", 12)
+    index(1, 1, "Instruction", "32K", 8)
+    index(2, 2, "Unified", "1024K", 16)
+    index(3, 3, "Unified", "32M", 16)
+    assert per_core_caches(tmp_path) == {"L1": (48 * 1024, 12, 64), "L2": (1024 ** 2, 16, 64)}
+    assert per_core_caches(tmp_path / "absent") == FALLBACK_CACHES
 
 
 def test_callgrind_costs_read_positions_names_and_skip_the_inclusive_cost_of_calls():
