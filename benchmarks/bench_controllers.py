@@ -23,19 +23,16 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import sys
 import time
-
-import numba
-import numpy as np
 
 import swarm
 from swarm import registry
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from benchmarks.bench_scale import resolve, step_world  # noqa: E402
+from benchmarks.machine import machine  # noqa: E402
 from swarm.run import senses_of  # noqa: E402
 
 CONTROLLERS = ("random_walk", "concentration", "immune", "immune_amygdala",
@@ -89,10 +86,7 @@ def main(argv: list[str] | None = None) -> dict:
     report = {
         "benchmark": "bench_controllers", "scenario": "canonical",
         "time_limit_s": args.limit_s, "repeats": args.repeats,
-        "machine": {"platform": platform.platform(), "processor": platform.processor(),
-                    "cpu_count": os.cpu_count(), "load_average": os.getloadavg(),
-                    "python": sys.version.split()[0], "numpy": np.__version__,
-                    "numba": numba.__version__},
+        "machine": machine(),
         "controllers": results,
         "fixed_steps": fixed,
         "advisor_vs_random_walk": results["immune_amygdala_advisor"]["ratio_to_random_walk"],

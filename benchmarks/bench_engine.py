@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -38,29 +37,10 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from benchmarks import numpy_baseline as nb  # noqa: E402
+from benchmarks.machine import machine  # noqa: E402
 from benchmarks.python_loop import step_world, world_digest  # noqa: E402
 from swarm.run import resolve_controller, senses_of  # noqa: E402
 from swarm.step import compiled_advance  # noqa: E402
-
-
-def machine() -> dict:
-    import numba
-    import numpy
-
-    info = {"python": platform.python_version(), "platform": platform.platform(),
-            "processor": platform.processor(), "cpus": os.cpu_count(),
-            "numpy": numpy.__version__, "numba": numba.__version__}
-    try:
-        info["load_average"] = os.getloadavg()
-    except OSError:
-        pass
-    try:
-        with open("/proc/cpuinfo") as fh:
-            info["cpu_model"] = next(line.split(":", 1)[1].strip() for line in fh
-                                     if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return info
 
 
 def timed_run(scenario: swarm.Scenario, controller: str, seed: int) -> tuple[float, float, int]:

@@ -13,37 +13,24 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
 import sys
 import time
 from pathlib import Path
 
-import numba
 import numpy as np
 
-from legged.evolve import evaluate_population
-from legged.khepera import robot as khepera
-from studies import khepera_stages as study
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from benchmarks.machine import machine  # noqa: E402
+from legged.evolve import evaluate_population  # noqa: E402
+from legged.khepera import robot as khepera  # noqa: E402
+from studies import khepera_stages as study  # noqa: E402
 
 REPEATS = 5
 BATCH = 200
-
-
-def machine() -> dict:
-    cpu = platform.processor()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": len(os.sched_getaffinity(0)), "load_avg_1min": os.getloadavg()[0],
-            "python": sys.version.split()[0],
-            "numpy": np.__version__, "numba": numba.__version__,
-            "platform": platform.platform()}
 
 
 def main(out: Path) -> dict:

@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import sys
 import time
@@ -44,10 +43,10 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 import swarm  # noqa: E402
+from benchmarks.machine import machine  # noqa: E402
 from controllers import random_walk  # noqa: E402
 from controllers.random_walk_numpy import CONTROLLER as RW_NUMPY  # noqa: E402
 from swarm.batch import BatchController, BatchStepper, batch_advance, is_batch  # noqa: E402
@@ -238,10 +237,8 @@ def main(argv: list[str] | None = None) -> dict:
     report = {
         "benchmark": "bench_python", "repeats": repeats, "quick": args.quick,
         "warmup_steps": WARMUP,
-        "machine": {"platform": platform.platform(), "processor": platform.processor(),
-                    "cpu_count": os.cpu_count(), "load_average_start": load0,
-                    "load_average_end": os.getloadavg(), "python": sys.version.split()[0],
-                    "numpy": np.__version__, "numba": numba.__version__},
+        "machine": {**machine(), "load_average_start": load0,
+                    "load_average_end": os.getloadavg()},
         "points": points,
         "environments": measure_envs(repeats, scale),
         "targets": TARGETS,

@@ -21,19 +21,23 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from legged.quadruped import robot
-from legged.quadruped.episode import ConstantPose, SineGait, simulate
-from legged.quadruped.spec import N_JOINTS, QuadrupedSpec, stance_angle
-from legged.quadruped.tasks import TROT, QuadrupedTask
-from swarm.kernels import rng
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from benchmarks.machine import machine  # noqa: E402
+from legged.quadruped import robot  # noqa: E402
+from legged.quadruped.episode import ConstantPose, SineGait, simulate  # noqa: E402
+from legged.quadruped.spec import N_JOINTS, QuadrupedSpec, stance_angle  # noqa: E402
+from legged.quadruped.tasks import TROT, QuadrupedTask  # noqa: E402
+from swarm.kernels import rng  # noqa: E402
 
 
 def _median_time(fn, repeats: int) -> float:
@@ -104,8 +108,7 @@ def main(argv: list[str] | None = None) -> dict:
                 "wall_h_estimate": total / cores / 3600}
 
     result = {
-        "machine": {"python": platform.python_version(), "platform": platform.platform(),
-                    "cpus": os.cpu_count(), "load_average_1_5_15min": os.getloadavg()},
+        "machine": machine(),
         "spec": {"physics_dt": spec.physics_dt, "servo_dt": spec.servo_dt,
                  "control_dt": spec.control_dt, "episode_s": duration},
         "repeats": args.repeats,

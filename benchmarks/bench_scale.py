@@ -36,7 +36,6 @@ import argparse
 import json
 import math
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -53,6 +52,7 @@ import numpy as np  # noqa: E402
 
 import swarm  # noqa: E402
 from benchmarks import numpy_baseline as nb  # noqa: E402
+from benchmarks.machine import machine  # noqa: E402
 from swarm import registry  # noqa: E402
 from swarm.controller import params_to_array  # noqa: E402
 from swarm.params import steps_per  # noqa: E402
@@ -77,26 +77,6 @@ TARGET_MEMORY_MB = 200.0         # peak memory for 10k robots, 100k pucks
 
 
 # ---- machine -------------------------------------------------------------------
-
-def machine() -> dict[str, Any]:
-    import numba
-
-    info: dict[str, Any] = {"python": platform.python_version(), "platform": platform.platform(),
-                            "cpus": os.cpu_count(), "numpy": np.__version__,
-                            "numba": numba.__version__}
-    try:
-        with open("/proc/cpuinfo") as fh:
-            info["cpu_model"] = next(line.split(":", 1)[1].strip() for line in fh
-                                     if line.startswith("model name"))
-    except (OSError, StopIteration):
-        info["cpu_model"] = platform.processor()
-    try:
-        with open("/proc/meminfo") as fh:
-            info["mem_total_kb"] = int(fh.readline().split()[1])
-    except (OSError, ValueError, IndexError):
-        pass
-    return info
-
 
 def load_average() -> list[float] | None:
     try:

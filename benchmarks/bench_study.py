@@ -18,16 +18,21 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import shutil
+import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
 
-import swarm
-from swarm import replicates
-from swarm.replicates import RunTask
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import swarm  # noqa: E402
+from benchmarks.machine import machine  # noqa: E402
+from swarm import replicates  # noqa: E402
+from swarm.replicates import RunTask  # noqa: E402
 
 TINY = ["arena.width=0.5", "arena.height=0.5", "pucks.grid_rows=2", "pucks.grid_cols=2",
         "time.limit_s=20.0", "time.record_every_s=5.0"]
@@ -115,8 +120,7 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="bench_study_"))
     try:
         report = {
-            "machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
-                        "affinity": len(os.sched_getaffinity(0)),
+            "machine": {**machine(), "affinity": len(os.sched_getaffinity(0)),
                         "load_avg_at_start": os.getloadavg()},
             "git": replicates.git_commit(),
             "speed": bench_speed(tmp, args.runs, args.limit_s),
