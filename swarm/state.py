@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from swarm.kernels import rng
-from swarm.kernels.collide import disc_free
+from swarm.kernels.place import disc_cells, first_overlap, place_discs
 from swarm.params import WorldParams
 from swarm.scenario import Scenario, ScenarioError, puck_layout_points
 
@@ -66,99 +66,41 @@ def make_obstacles(s: Scenario) -> Obstacles:
                      np.array(rects, np.float64).reshape(-1, 5))
 
 
-class _PlacedDiscs:
-    """Discs placed so far, in square cells of side ``cell`` (at least the distance
-    below which two discs overlap): a new disc can overlap only discs of its own and
-    the eight neighbouring cells, so each try tests a few discs, not every earlier one,
-    and placing n discs costs O(n) instead of O(n^2). The test itself is unchanged, so
-    the discs placed are those the test against every earlier disc places."""
-
-    def __init__(self, cell: float) -> None:
-        self.cell = cell
-        self.cells: dict[tuple[int, int], list[int]] = {}
-
-    def _key(self, x: float, y: float) -> tuple[int, int]:
-        return math.floor(x / self.cell), math.floor(y / self.cell)
-
-    def near(self, x: float, y: float) -> list[int]:
-        """Indices of the placed discs in the 3 x 3 cells around (x, y)."""
-        cx, cy = self._key(x, y)
-        out: list[int] = []
-        for kx in (cx - 1, cx, cx + 1):
-            for ky in (cy - 1, cy, cy + 1):
-                out.extend(self.cells.get((kx, ky), ()))
-        return out
-
-    def add(self, i: int, x: float, y: float) -> None:
-        self.cells.setdefault(self._key(x, y), []).append(i)
-
-
 def _start_poses(s: Scenario, wp: WorldParams, obst: Obstacles, seed: int) -> np.ndarray:
     """Random non-overlapping start poses (docs/models.md), or the scenario's own."""
     n = s.robots.count
-    poses = np.zeros((n, 3))
-    xy = np.zeros((n, 2))                # the placed robots' positions, for disc_free
     R = wp.robot_radius
-    placed = _PlacedDiscs(2.0 * R)       # overlap below 2 R - OVERLAP_EPS
-
-    def free(i: int, x: float, y: float) -> bool:
-        cand = np.array(placed.near(x, y), np.int64)
-        return disc_free(i, x, y, R, wp.width, wp.height, obst.circles, obst.rects, xy, cand,
-                         cand.shape[0])
-
+    cells = disc_cells(n)
     if s.robots.start_poses is not None:
-        poses[:] = np.asarray(s.robots.start_poses, np.float64)
-        for i in range(n):
-            if not free(i, poses[i, 0], poses[i, 1]):
-                raise ScenarioError(f"robots.start_poses[{i}]: robot {i} at "
-                                    f"({poses[i, 0]}, {poses[i, 1]}) overlaps a wall, an "
-                                    "obstacle or an earlier robot")
-            xy[i] = poses[i, :2]
-            placed.add(i, poses[i, 0], poses[i, 1])
+        poses = np.array(s.robots.start_poses, np.float64).reshape(n, 3)
+        i = first_overlap(poses, R, wp.width, wp.height, obst.circles, obst.rects, cells)
+        if i >= 0:
+            raise ScenarioError(f"robots.start_poses[{i}]: robot {i} at "
+                                f"({poses[i, 0]}, {poses[i, 1]}) overlaps a wall, an "
+                                "obstacle or an earlier robot")
         return poses
-    draw = 0
-    for i in range(n):
-        for _ in range(s.robots.placement_tries):
-            x = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw, R, wp.width - R)
-            y = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw + 1, R, wp.height - R)
-            th = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw + 2, -math.pi, math.pi)
-            draw += 3
-            if free(i, x, y):
-                poses[i] = x, y, th
-                xy[i] = x, y
-                placed.add(i, x, y)
-                break
-        else:
-            raise ScenarioError(
-                f"robots.count: could not place robot {i + 1} of {n} without overlap after "
-                f"robots.placement_tries = {s.robots.placement_tries} tries in the "
-                f"{wp.width} x {wp.height} m arena; lower robots.count or enlarge the arena")
+    poses = np.zeros((n, 3))
+    i = place_discs(seed, rng.STREAM_START_POSE, True, R, wp.width, wp.height, obst.circles,
+                    obst.rects, s.robots.placement_tries, poses, cells)
+    if i >= 0:
+        raise ScenarioError(
+            f"robots.count: could not place robot {i + 1} of {n} without overlap after "
+            f"robots.placement_tries = {s.robots.placement_tries} tries in the "
+            f"{wp.width} x {wp.height} m arena; lower robots.count or enlarge the arena")
     return poses
 
 
 def _random_pucks(s: Scenario, obst: Obstacles, seed: int) -> np.ndarray:
-    r = s.pucks.radius
-    w, h = s.arena.width, s.arena.height
-    pts = np.zeros((s.pucks.count, 2))
-    placed = _PlacedDiscs(2.0 * r)       # overlap below 2 r
-    draw = 0
-    for k in range(s.pucks.count):
-        for _ in range(s.pucks.placement_tries):
-            x = rng.uniform_range(seed, rng.STREAM_PUCK_LAYOUT, k, 0, draw, r, w - r)
-            y = rng.uniform_range(seed, rng.STREAM_PUCK_LAYOUT, k, 0, draw + 1, r, h - r)
-            draw += 2
-            near = placed.near(x, y)
-            if near and np.min(np.hypot(pts[near, 0] - x, pts[near, 1] - y)) < 2 * r:
-                continue
-            if _obstacle_clear(x, y, r, obst):
-                pts[k] = x, y
-                placed.add(k, x, y)
-                break
-        else:
-            raise ScenarioError(f"pucks.count: could not place puck {k + 1} of "
-                                f"{s.pucks.count} without overlap after pucks.placement_tries = "
-                                f"{s.pucks.placement_tries} tries; lower pucks.count")
-    return pts
+    n = s.pucks.count
+    pts = np.zeros((n, 3))               # x, y and an unused heading column
+    k = place_discs(seed, rng.STREAM_PUCK_LAYOUT, False, s.pucks.radius, s.arena.width,
+                    s.arena.height, obst.circles, obst.rects, s.pucks.placement_tries, pts,
+                    disc_cells(n))
+    if k >= 0:
+        raise ScenarioError(f"pucks.count: could not place puck {k + 1} of "
+                            f"{n} without overlap after pucks.placement_tries = "
+                            f"{s.pucks.placement_tries} tries; lower pucks.count")
+    return np.ascontiguousarray(pts[:, :2])
 
 
 def _obstacle_clear(x: float, y: float, r: float, obst: Obstacles) -> bool:

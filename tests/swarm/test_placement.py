@@ -1,4 +1,5 @@
-"""Random placement through cell lists places exactly what testing every earlier disc does."""
+"""Random placement through cell lists (swarm.kernels.place) places exactly what testing
+every earlier disc does."""
 
 import math
 import time
