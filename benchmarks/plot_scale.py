@@ -65,7 +65,8 @@ def plot(report: dict, out: Path) -> Path:
         ax.set_ylim(bottom=min(y for y, _ in lowest.values()) / 2)
     ax.set_xlabel("robots (arena side 1.5 m * sqrt(n / 2))")
     ax.set_ylabel("CPU ns per robot-step")
-    cpu = report.get("machine", {}).get("cpu_model", "")
+    m = report.get("machine", {})
+    cpu = m.get("cpu_model", "") + (f" ({m['cpu_target']})" if "cpu_target" in m else "")
     ax.set_title(f"Engine cost per robot-step vs swarm size\n{cpu}", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off the curves
