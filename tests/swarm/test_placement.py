@@ -10,6 +10,7 @@ import pytest
 import swarm
 from swarm.kernels import rng
 from swarm.kernels.collide import disc_free, obstacle_clearance
+from swarm.kernels.place import disc_cells, first_overlap, place_discs
 from swarm.scenario import ScenarioError
 from swarm.state import _random_pucks, _start_poses, make_obstacles
 
@@ -109,3 +110,44 @@ def test_large_random_placements_are_not_refused_and_cost_linear_time():
     large, w = build(20_000)
     assert w.robots.xy.shape == (20_000, 2) and w.pucks.xy.shape == (20_000, 2)
     assert large < 60 * max(small, 0.05)
+
+
+def test_a_crowded_cell_table_keeps_every_disc_and_finds_every_overlap():
+    # the smallest table (16 slots for 8 discs) over 60 seeds: probes go past taken
+    # slots and wrap around the table's end, a cell can hold two discs (a chain); each
+    # placement must be the brute-force one, and each disc must be found again in its cell
+    R, side, n, tries = 0.05, 0.5, 8, 200
+    none = np.zeros((0, 3))
+    rects = np.zeros((0, 5))
+    for seed in range(60):
+        cells = disc_cells(n)
+        assert cells.keys.shape == (16,)
+        got = np.zeros((n, 3))
+        failed = place_discs(seed, rng.STREAM_START_POSE, True, R, side, side, none, rects,
+                             tries, got, cells)
+        want = np.zeros((n, 3))
+        draw, lim = 0, 2 * R - 1e-12
+        for i in range(n):
+            for _ in range(tries):
+                x, y, th = (rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw + k, lo, hi)
+                            for k, (lo, hi) in enumerate([(R, side - R), (R, side - R),
+                                                          (-math.pi, math.pi)]))
+                draw += 3
+                if all((x - want[j, 0]) ** 2 + (y - want[j, 1]) ** 2 >= lim * lim
+                       for j in range(i)):
+                    want[i] = x, y, th
+                    break
+            else:
+                want_failed = i
+                break
+        else:
+            want_failed = -1
+        assert failed == want_failed
+        placed = n if failed < 0 else failed
+        assert np.array_equal(got[:placed], want[:placed])
+        # every placed disc overlaps itself: first_overlap on a copy of the placed poses
+        # plus one more at a placed disc's centre names that last one
+        for j in range(placed):
+            probe = np.vstack([got[:placed], got[j]])
+            assert first_overlap(probe, R, side, side, none, rects, disc_cells(placed + 1)) \
+                == placed
