@@ -441,6 +441,7 @@ def main() -> None:
     if missing:
         sys.exit(f"profile_lines needs {', '.join(missing)} on the PATH "
                  "(Linux perf or valgrind, binutils)")
+    caches = per_core_caches()   # simulated with --misses
     env = dict(os.environ, NUMBA_DEBUGINFO="1", NUMBA_CACHE_DIR=str(CACHE),
                **host_cpu(runnable_by_valgrind=args.instructions))
     with tempfile.TemporaryDirectory() as tmp:
@@ -452,7 +453,6 @@ def main() -> None:
         subprocess.run(base + ["--warm-only"], env=env, check=True)   # fills the debug cache
         data = work / ("callgrind.out" if args.instructions else "perf.data")
         if args.instructions:
-            caches = per_core_caches()
             cache = ["--cache-sim=yes"] + [f"--{flag}={','.join(map(str, caches[level]))}"
                                            for flag, level in (("D1", "L1"), ("LL", "L2"))] \
                 if args.misses else []
@@ -473,8 +473,7 @@ def main() -> None:
     unit = "simulated L2 read misses" if args.misses else \
         "instructions" if args.instructions else "samples"
     if args.misses:
-        l2 = per_core_caches()["L2"]
-        unit += f" ({l2[0] // 1024} KiB, {l2[1]}-way)"
+        unit += f" ({caches['L2'][0] // 1024} KiB, {caches['L2'][1]}-way)"
     result.update(unit=unit,
                   controller=args.controller, robots=args.robots or "canonical", set=args.set,
                   seconds=args.seconds, runs=meta["runs"],

@@ -56,13 +56,19 @@ def _slot(keys, key):
 
 
 @njit(cache=True, _nrt=False)
+def _cell_of(v, cell):
+    """The cell column (row) of coordinate v."""
+    return np.int64(math.floor(v / cell))
+
+
+@njit(cache=True, _nrt=False)
 def _cell_key(cx, cy):
     return cx * np.int64(4294967296) + cy
 
 
 @njit(cache=True, _nrt=False)
 def _add(cells, i, x, y, cell):
-    key = _cell_key(np.int64(math.floor(x / cell)), np.int64(math.floor(y / cell)))
+    key = _cell_key(_cell_of(x, cell), _cell_of(y, cell))
     k = _slot(cells.keys, key)
     cells.keys[k] = key
     cells.chain[i] = cells.heads[k]
@@ -74,8 +80,8 @@ def _overlaps(cells, x, y, cell, xy, robots, radius):
     """True if the disc at (x, y) overlaps an earlier one: robots closer than
     2 radius - OVERLAP_EPS (squared distances, as ``collide.disc_free``), pucks closer
     than 2 radius (``hypot``)."""
-    cx = np.int64(math.floor(x / cell))
-    cy = np.int64(math.floor(y / cell))
+    cx = _cell_of(x, cell)
+    cy = _cell_of(y, cell)
     lim = 2.0 * radius - OVERLAP_EPS
     lim2 = lim * lim
     for kx in range(cx - 1, cx + 2):

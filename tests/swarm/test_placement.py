@@ -15,25 +15,25 @@ from swarm.scenario import ScenarioError
 from swarm.state import _random_pucks, _start_poses, make_obstacles
 
 
-def reference_poses(s, wp, obst, seed):
-    """The rule as first written: each try against every robot placed before it."""
-    n, R = s.robots.count, wp.robot_radius
+def reference_poses(n, R, width, height, circles, rects, tries, seed):
+    """The rule as first written: each try against every robot placed before it. The
+    poses, and the robot that found no place in ``tries`` tries (-1 if none)."""
     poses = np.zeros((n, 3))
     cand = np.arange(n, dtype=np.int64)
     draw = 0
     for i in range(n):
-        for _ in range(s.robots.placement_tries):
-            x = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw, R, wp.width - R)
-            y = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw + 1, R, wp.height - R)
+        for _ in range(tries):
+            x = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw, R, width - R)
+            y = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw + 1, R, height - R)
             th = rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw + 2, -math.pi, math.pi)
             draw += 3
             poses[i] = x, y, th
-            if disc_free(i, x, y, R, wp.width, wp.height, obst.circles, obst.rects,
-                         poses[:, :2].copy(), cand, i):
+            if disc_free(i, x, y, R, width, height, circles, rects, poses[:, :2].copy(), cand,
+                         i):
                 break
         else:
-            return None
-    return poses
+            return poses, i
+    return poses, -1
 
 
 def reference_pucks(s, obst, seed):
@@ -73,8 +73,9 @@ def test_placement_equals_the_test_against_every_earlier_disc(name, seed):
     s = swarm.apply_overrides(swarm.Scenario(), SCENARIOS[name])
     w = swarm.World(s, seed)
     obst = make_obstacles(s)
-    want = reference_poses(s, w.wp, obst, seed)
-    assert want is not None
+    want, failed = reference_poses(s.robots.count, w.wp.robot_radius, w.wp.width, w.wp.height,
+                                   obst.circles, obst.rects, s.robots.placement_tries, seed)
+    assert failed == -1
     assert np.array_equal(_start_poses(s, w.wp, obst, seed), want)
     pucks = reference_pucks(s, obst, seed)
     assert pucks is not None
@@ -125,23 +126,7 @@ def test_a_crowded_cell_table_keeps_every_disc_and_finds_every_overlap():
         got = np.zeros((n, 3))
         failed = place_discs(seed, rng.STREAM_START_POSE, True, R, side, side, none, rects,
                              tries, got, cells)
-        want = np.zeros((n, 3))
-        draw, lim = 0, 2 * R - 1e-12
-        for i in range(n):
-            for _ in range(tries):
-                x, y, th = (rng.uniform_range(seed, rng.STREAM_START_POSE, i, 0, draw + k, lo, hi)
-                            for k, (lo, hi) in enumerate([(R, side - R), (R, side - R),
-                                                          (-math.pi, math.pi)]))
-                draw += 3
-                if all((x - want[j, 0]) ** 2 + (y - want[j, 1]) ** 2 >= lim * lim
-                       for j in range(i)):
-                    want[i] = x, y, th
-                    break
-            else:
-                want_failed = i
-                break
-        else:
-            want_failed = -1
+        want, want_failed = reference_poses(n, R, side, side, none, rects, tries, seed)
         assert failed == want_failed
         placed = n if failed < 0 else failed
         assert np.array_equal(got[:placed], want[:placed])
