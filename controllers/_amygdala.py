@@ -53,7 +53,7 @@ def extend_params(name: str, base: type, extra: type) -> type:
     return cls
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def relax(gamma, s, rise, decay, dt):
     """gamma after dt of d gamma/dt = rise s (1 - gamma) - decay gamma, s constant."""
     lam = rise * s + decay
@@ -64,7 +64,7 @@ def relax(gamma, s, rise, decay, dt):
     return min(max(g, 0.0), 1.0)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def nav_stimulation(n_ir, blocked, progress, w_obstacle, w_blocked, w_progress):
     """Stimulation of gamma_nav in [0, 1].
 
@@ -82,7 +82,7 @@ def nav_stimulation(n_ir, blocked, progress, w_obstacle, w_blocked, w_progress):
     return min(max(s, 0.0), 1.0)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def goal_gain(gamma, low, mid, high):
     """Multiplier of the goal-following antibodies' stimulation (docs/models.md §4)."""
     if gamma < low:
@@ -94,7 +94,7 @@ def goal_gain(gamma, low, mid, high):
     return -gamma
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def advise(gamma_pick, cluster_ahead, large_cluster, high):
     """The emotional advisor on put-down (docs/models.md §5), for a robot carrying a puck
     with a puck ahead: put down at a large cluster (>= large_cluster pucks near

@@ -7,12 +7,20 @@ lives in a robot's memory row, at offsets given by a ``NetLayout``:
 
 - ``A``    (n,)        concentrations A_i (the state)
 - ``a``    (n,)        squashed concentrations a_i = 1 / (1 + exp(0.5 - A_i))
-- ``M``    the designed stimulation/suppression matrix m_ij (n, n), stored as
-           K^T where K = M^T - M (K_ij is the net coefficient of a_j in
-           antibody i's network term): n rows of n, row j holding K_ij for
-           every i
-- ``P``    the paratopes (n, n_ag), m_i = sum_k P_ik g_k is antibody i's affinity
-           to the antigen g; stored as P^T (n_ag rows of n)
+- ``row``, ``col`` the network matrix K = M^T - M of the designed
+           stimulation/suppression matrix m_ij (K_ij is the net coefficient of
+           a_j in antibody i's network term), sparse by rows: ``row`` (n + 1)
+           where each row's non-zero terms start in ``col`` (2 ``n_terms``): for
+           each term where a_j is in the memory row, columns ascending, and
+           ``n_terms`` entries later its K_ij
+- ``dep_start``, ``dep`` the same pattern by columns: ``dep_start`` (n + 1)
+           where each column j's entries start in ``dep`` (``n_terms``): where
+           the ``stale`` flag of each row i with a non-zero K_ij is
+- ``p_start``, ``p_to`` the paratopes P (n, n_ag), m_i = sum_k P_ik g_k being
+           antibody i's affinity to the antigen g, sparse by epitopes:
+           ``p_start`` (n_ag + 1) where each epitope's non-zero entries start in
+           ``p_to`` (2 ``n_para``): where m_i is, antibodies ascending, and
+           ``n_para`` entries later its P_ik
 - ``gain`` (n,)        a multiplier of each antibody's antigen stimulation
                        (1 by default; the artificial amygdala scales the
                        goal-following ones)
@@ -20,17 +28,23 @@ lives in a robot's memory row, at offsets given by a ``NetLayout``:
 - ``g``    (n_ag,)     the current antigen, written by the controller each step
 - ``m``    (n,)        the affinities of the last step (kept for inspection)
 - ``acc``  (n,)        scratch: the concentrations at the end of a sub-step
-- ``net``  (n,)        the network terms sum_j K_ij a_j of the current a
-- ``fresh`` (1,)       1 when ``net`` was summed from the current a: the
-                       last sub-step moved no antibody, so the next one can
-                       reuse it (``write_network`` clears it; so must any code
-                       that writes ``a`` itself)
+- ``net``  (n,)        the network terms sum_j K_ij a_j
+- ``floor`` (2,)       A_lo as last given to ``winner`` and squash(A_lo), so that
+                       the floor's exponential is taken once, not every step
+- ``stale`` (n,)       1 where ``net`` must be summed again: some a_j of its row
+                       moved since it was summed (``write_network`` sets every
+                       row stale; so must any code that writes ``a`` itself)
 
-The matrices are stored transposed so that the kernel accumulates the terms of
-all n antibodies at once, one column j at a time: a straight loop over n
-contiguous entries that the compiler unrolls and vectorises. Every sum still
-runs over j (or k) in ascending order, as a row-by-row loop would, so the
-results do not depend on the layout.
+Why sparse: the designed networks are. The navigator's K has 42 non-zero terms of
+144 and its P 12 of 144 (the pick-up network's K has none: its suppression is
+symmetric, and K = M^T - M cancels it), and in a step most antibodies rest at a
+bound, so only the rows of the antibodies that moved are summed again. Every sum
+still runs over j (or k) in ascending order from 0.0, as the dense sums do; a term
+left out is an exact 0.0 (a_j and g_k are finite), and adding it changes no partial
+sum (none is -0.0), so the results are those of the dense sums, bit for bit (tested
+against them). The patterns' positions are whole floats, as the memory row is a float
+array, read as unsigned integers (``_at``): a signed index would cost a test for a
+negative index on every term.
 
 The dynamics (docs/models.md §3, Farmer's equation as used by Ishiguro et al.)::
 
@@ -68,29 +82,60 @@ class NetLayout(NamedTuple):
 
     n: int
     n_ag: int
+    n_terms: int
+    n_para: int
     A: int
     a: int
-    M: int
-    P: int
+    row: int
+    col: int
+    dep_start: int
+    dep: int
+    p_start: int
+    p_to: int
     gain: int
     rank: int
     g: int
     m: int
     acc: int
     net: int
-    fresh: int
+    floor: int
+    stale: int
     end: int
 
 
-def layout(n: int, n_ag: int, start: int) -> NetLayout:
-    """The layout of a network of ``n`` antibodies and ``n_ag`` epitopes from ``start``."""
+def capacity(M: np.ndarray, P: np.ndarray) -> tuple[int, int]:
+    """(n_terms, n_para): the non-zero entries of K = M^T - M and of P, the room a
+    ``layout`` needs for these matrices (or any with zeros where they have them)."""
+    return int(np.count_nonzero(M.T - M)), int(np.count_nonzero(P))
+
+
+def layout(n: int, n_ag: int, start: int, n_terms: int, n_para: int) -> NetLayout:
+    """The layout of a network of ``n`` antibodies, ``n_ag`` epitopes, room for
+    ``n_terms`` non-zero network terms and ``n_para`` paratope entries, from ``start``."""
     o = start
     offs = {}
-    for name, size in (("A", n), ("a", n), ("M", n * n), ("P", n_ag * n), ("gain", n),
-                       ("rank", n), ("g", n_ag), ("m", n), ("acc", n), ("net", n), ("fresh", 1)):
+    for name, size in (("A", n), ("a", n), ("row", n + 1), ("col", 2 * n_terms),
+                       ("dep_start", n + 1), ("dep", n_terms), ("p_start", n_ag + 1),
+                       ("p_to", 2 * n_para), ("gain", n), ("rank", n), ("g", n_ag),
+                       ("m", n), ("acc", n), ("net", n), ("floor", 2), ("stale", n)):
         offs[name] = o
         o += size
-    return NetLayout(n=n, n_ag=n_ag, end=o, **offs)
+    return NetLayout(n=n, n_ag=n_ag, n_terms=n_terms, n_para=n_para, end=o, **offs)
+
+
+def _pattern(row: np.ndarray, start: int, entries: int, room: int, X: np.ndarray,
+             target: int, with_values: bool, what: str) -> None:
+    """X's non-zero entries, row by row, columns ascending, into a start block and an
+    entry block: each entry the position of its column's element of the ``target``
+    block, and ``room`` entries later its value when ``with_values``."""
+    rows, cols = np.nonzero(X)            # row-major: rows, then columns, ascending
+    if rows.size > room:
+        raise ValueError(f"network {what}: {rows.size} non-zero entries, room for {room}")
+    row[start:start + X.shape[0] + 1] = entries + np.searchsorted(rows,
+                                                                   np.arange(X.shape[0] + 1))
+    row[entries:entries + rows.size] = target + cols
+    if with_values:
+        row[entries + room:entries + room + rows.size] = X[rows, cols]
 
 
 def write_network(row: np.ndarray, lay: NetLayout, M: np.ndarray, P: np.ndarray,
@@ -100,106 +145,128 @@ def write_network(row: np.ndarray, lay: NetLayout, M: np.ndarray, P: np.ndarray,
     if M.shape != (n, n) or P.shape != (n, n_ag) or rank.shape != (n,):
         raise ValueError(f"network shapes: M {M.shape}, P {P.shape}, rank {rank.shape} for "
                          f"n={n}, n_ag={n_ag}")
+    K = M.T - M
     row[lay.A:lay.A + n] = A0
     row[lay.a:lay.a + n] = squash(A0)
-    row[lay.M:lay.M + n * n] = (M.T - M).T.ravel()   # K^T, row j = column j of K
-    row[lay.P:lay.P + n_ag * n] = P.T.ravel()
+    _pattern(row, lay.row, lay.col, lay.n_terms, K, lay.a, True, "K = M^T - M")
+    _pattern(row, lay.dep_start, lay.dep, lay.n_terms, K.T, lay.stale, False, "K = M^T - M")
+    _pattern(row, lay.p_start, lay.p_to, lay.n_para, P.T, lay.m, True, "P")
     row[lay.gain:lay.gain + n] = 1.0
     row[lay.rank:lay.rank + n] = rank
     row[lay.g:lay.g + n_ag] = 0.0
     row[lay.m:lay.m + n] = 0.0
     row[lay.acc:lay.acc + n] = 0.0
     row[lay.net:lay.net + n] = 0.0
-    row[lay.fresh] = 0.0
+    row[lay.floor:lay.floor + 2] = A0, squash(A0)
+    row[lay.stale:lay.stale + n] = 1.0
 
 
-def net_matrix(row: np.ndarray, off: int, n: int) -> np.ndarray:
+def _dense(row: np.ndarray, start: int, room: int, target: int,
+           shape: tuple[int, int]) -> np.ndarray:
+    X = np.zeros(shape)
+    for i in range(shape[0]):
+        for e in range(int(row[start + i]), int(row[start + i + 1])):
+            X[i, int(row[e]) - target] = row[e + room]
+    return X
+
+
+def net_matrix(row: np.ndarray, lay: NetLayout) -> np.ndarray:
     """The stored K = M^T - M back as an (n, n) array (for inspection and tests)."""
-    return row[off:off + n * n].reshape(n, n).T.copy()
+    return _dense(row, lay.row, lay.n_terms, lay.a, (lay.n, lay.n))
 
 
-def dense(row: np.ndarray, off: int, shape: tuple[int, int]) -> np.ndarray:
+def paratopes(row: np.ndarray, lay: NetLayout) -> np.ndarray:
     """The stored paratopes P back as an (n, n_ag) array (for inspection and tests)."""
-    n, n_ag = shape
-    return row[off:off + n_ag * n].reshape(n_ag, n).T.copy()
+    return _dense(row, lay.p_start, lay.n_para, lay.m, (lay.n_ag, lay.n)).T.copy()
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
+def _at(x):
+    """A position stored in the memory row as an unsigned index (no negative-index test)."""
+    return np.uintp(np.intp(x))
+
+
+@njit(cache=True, _nrt=False, inline='always')
 def squash(A):
     """a = 1 / (1 + exp(0.5 - A)), the squashed concentration [lit]."""
     return 1.0 / (1.0 + math.exp(SQUASH_SHIFT - A))
 
 
-@njit(cache=True, _nrt=False)
-def affinities(mem, n, n_ag, oP, og, om):
-    """m_i = sum_k P_ik g_k into mem[om:om + n] (P^T at oP)."""
-    for i in range(n):
-        mem[om + i] = 0.0
-    for k in range(n_ag):
-        gk = mem[og + k]
+@njit(cache=True, _nrt=False, inline='always')
+def affinities(mem, lay):
+    """m_i = sum_k P_ik g_k into the ``m`` block, over the non-zero g_k and P_ik."""
+    for i in range(lay.n):
+        mem[lay.m + i] = 0.0
+    for k in range(lay.n_ag):
+        gk = mem[lay.g + k]
         if gk != 0.0:
-            row = oP + k * n
-            for i in range(n):
-                mem[om + i] += mem[row + i] * gk
+            for e in range(_at(mem[lay.p_start + k]), _at(mem[lay.p_start + k + 1])):
+                mem[_at(mem[e])] += mem[e + np.uintp(lay.n_para)] * gk
 
 
-@njit(cache=True, _nrt=False)
-def integrate(mem, n, n_ag, oA, oa, oM, oP, ogain, og, om, oacc, onet, ofresh, alpha, beta,
-              k, dt, n_sub, A_lo, A_hi):
+@njit(cache=True, _nrt=False, inline='always')
+def integrate(mem, lay, alpha, beta, k, dt, n_sub, A_lo, A_hi):
     """Advance the concentrations by dt (s) in n_sub Euler sub-steps, then refresh a.
 
-    The a_j of a sub-step are those at its start (a synchronous update), so the
-    result does not depend on the antibody order. Invariant: mem[oa:] always holds
-    squash(A), recomputed only for antibodies whose A moved (``write_network``
-    sets it), which saves most of the exponentials; the network terms are summed
-    again only after some a_j moved (``fresh``), which saves most of the sums.
+    The a_j of a sub-step are those at its start (a synchronous update: every
+    network term is summed before any A_i moves), so the result does not depend on
+    the antibody order. Invariant: the ``a`` block always holds squash(A),
+    recomputed only for antibodies whose A moved (``write_network`` sets it), which
+    saves most of the exponentials; a network term is summed again only after an
+    a_j of its row moved (``stale``), which saves most of the sums; the sub-steps
+    end at a fixed point (every A_i held at a bound), after which they would change
+    nothing.
     """
-    affinities(mem, n, n_ag, oP, og, om)
+    affinities(mem, lay)
     h = dt / n_sub
     for _ in range(n_sub):
-        if mem[ofresh] == 0.0:
-            # alpha (sum_j m_ji a_j - sum_k m_ik a_k) = alpha sum_j K_ij a_j, for all i
-            for i in range(n):
-                mem[onet + i] = 0.0
-            for j in range(n):
-                aj = mem[oa + j]
-                row = oM + j * n
-                for i in range(n):
-                    mem[onet + i] += mem[row + i] * aj
-            mem[ofresh] = 1.0
-        for i in range(n):
-            rate = alpha * mem[onet + i] + beta * mem[ogain + i] * mem[om + i] - k
-            mem[oacc + i] = min(max(mem[oA + i] + h * rate * mem[oa + i], A_lo), A_hi)
+        for i in range(lay.n):
+            if mem[lay.stale + i] != 0.0:
+                # alpha (sum_j m_ji a_j - sum_k m_ik a_k) = alpha sum_j K_ij a_j
+                s = 0.0
+                for e in range(_at(mem[lay.row + i]), _at(mem[lay.row + i + 1])):
+                    s += mem[e + np.uintp(lay.n_terms)] * mem[_at(mem[e])]
+                mem[lay.net + i] = s
+                mem[lay.stale + i] = 0.0
+        for i in range(lay.n):
+            rate = alpha * mem[lay.net + i] + beta * mem[lay.gain + i] * mem[lay.m + i] - k
+            x = mem[lay.A + i] + h * rate * mem[lay.a + i]
+            x = A_lo if A_lo > x else x      # min(max(x, A_lo), A_hi), as numba's are
+            mem[lay.acc + i] = A_hi if A_hi < x else x
         moved = False
-        for i in range(n):
-            x = mem[oacc + i]
-            if x != mem[oA + i]:  # a_i is kept equal to squash(A_i); most rest at a bound
-                mem[oA + i] = x
-                mem[oa + i] = squash(x)
+        for i in range(lay.n):
+            x = mem[lay.acc + i]
+            if x != mem[lay.A + i]:  # a_i is kept equal to squash(A_i); most rest at a bound
+                mem[lay.A + i] = x
+                mem[lay.a + i] = squash(x)
+                for e in range(_at(mem[lay.dep_start + i]), _at(mem[lay.dep_start + i + 1])):
+                    mem[_at(mem[e])] = 1.0
                 moved = True
-        if moved:
-            mem[ofresh] = 0.0
-        else:
+        if not moved:
             break  # a fixed point (every A_i held at a bound): later sub-steps change nothing
 
 
-@njit(cache=True, _nrt=False)
-def winner(mem, n, oa, orank, idle, A_lo):
+@njit(cache=True, _nrt=False, inline='always')
+def winner(mem, lay, idle, A_lo):
     """Index of the antibody of highest a_i; equal a_i go to the higher rank, then
     the lower index. When every antibody rests at the floor A_lo (nothing is
     stimulated) the ``idle`` antibody acts."""
+    oa, orank = lay.a, lay.rank
     best = 0
-    for i in range(1, n):
+    for i in range(1, lay.n):
         ai = mem[oa + i]
         ab = mem[oa + best]
         if ai > ab or (ai == ab and mem[orank + i] > mem[orank + best]):
             best = i
-    if mem[oa + best] <= squash(A_lo):
+    if mem[lay.floor] != A_lo:
+        mem[lay.floor] = A_lo
+        mem[lay.floor + 1] = squash(A_lo)
+    if mem[oa + best] <= mem[lay.floor + 1]:
         return idle
     return best
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def one_hot(mem, og, n_bits, hot):
     """Write a one-hot string of n_bits at og (all zero when hot < 0): the goal epitope."""
     for b in range(n_bits):

@@ -257,16 +257,6 @@ MEM_GOAL_BEARING = mo.MOTION_MEMORY + 6    # goal bearing relative to the headin
 MEM_HAS_FGOAL = mo.MOTION_MEMORY + 7       # 1 if MEM_GOAL_HEADING holds a foraging goal
 MEM_GOAL_X = mo.MOTION_MEMORY + 8          # world point of the foraging goal (steer_to_pucks)
 MEM_GOAL_Y = mo.MOTION_MEMORY + 9
-NAV = net.layout(N_NAV, N_NAV_EPITOPES, mo.MOTION_MEMORY + 10)
-PICK = net.layout(N_PICK, N_PICK_EPITOPES, NAV.end)
-N_MEMORY = PICK.end
-
-_NAV_A, _NAV_a, _NAV_M, _NAV_P = NAV.A, NAV.a, NAV.M, NAV.P
-_NAV_GAIN, _NAV_RANK, _NAV_G, _NAV_m, _NAV_ACC = NAV.gain, NAV.rank, NAV.g, NAV.m, NAV.acc
-_NAV_NET, _NAV_FRESH = NAV.net, NAV.fresh
-_PK_A, _PK_a, _PK_M, _PK_P = PICK.A, PICK.a, PICK.M, PICK.P
-_PK_GAIN, _PK_RANK, _PK_G, _PK_m, _PK_ACC = PICK.gain, PICK.rank, PICK.g, PICK.m, PICK.acc
-_PK_NET, _PK_FRESH = PICK.net, PICK.fresh
 _SECTOR_STEP = mo.SECTOR_STEP
 _D2R = math.pi / 180.0
 
@@ -302,6 +292,14 @@ def build_pickup(p: NamedTuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return M, P, rank
 
 
+# the networks' blocks, with room for the non-zero entries of the designed matrices
+# (their pattern does not depend on the weights' values, only on which are non-zero)
+NAV = net.layout(N_NAV, N_NAV_EPITOPES, mo.MOTION_MEMORY + 10,
+                 *net.capacity(*build_navigator(Params())[:2]))
+PICK = net.layout(N_PICK, N_PICK_EPITOPES, NAV.end, *net.capacity(*build_pickup(Params())[:2]))
+N_MEMORY = PICK.end
+
+
 def init_memory(params: NamedTuple, n_robots: int, n_memory: int = N_MEMORY) -> np.ndarray:
     """Per-robot state: motion phase, goal heading, and both networks at the floor."""
     m = np.zeros((n_robots, n_memory))
@@ -319,7 +317,7 @@ def init_memory(params: NamedTuple, n_robots: int, n_memory: int = N_MEMORY) -> 
 
 # ---- the steps every immune variant composes ---------------------------------------------------
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def goal_sense(obs, memory, params, step):
     """Goal sector (0..4, or -1) and bearing of this step into memory (docs/models.md §3, §6).
 
@@ -369,30 +367,29 @@ def goal_sense(obs, memory, params, step):
     memory[MEM_GOAL_SECTOR] = mo.sector_of_bearing(b, _SECTOR_STEP)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def nav_antigen(obs, memory):
     """The navigator's antigen g (obstacle epitope, goal epitope, clear, boxed)."""
     n_ir = 0.0
     for k in range(5):
-        memory[_NAV_G + EP_IR + k] = obs[OBS_IR + k]
+        memory[NAV.g + EP_IR + k] = obs[OBS_IR + k]
         n_ir += obs[OBS_IR + k]
-    net.one_hot(memory, _NAV_G + EP_GOAL, 5, int(memory[MEM_GOAL_SECTOR]))
-    memory[_NAV_G + EP_CLEAR] = 1.0 if n_ir == 0.0 else 0.0
+    net.one_hot(memory, NAV.g + EP_GOAL, 5, np.intp(memory[MEM_GOAL_SECTOR]))
+    memory[NAV.g + EP_CLEAR] = 1.0 if n_ir == 0.0 else 0.0
     front = obs[OBS_IR + 1] + obs[OBS_IR + 2] + obs[OBS_IR + 3]
     boxed = front == 3.0 or (obs[OBS_BLOCKED] > 0.0 and front > 0.0)
-    memory[_NAV_G + EP_BOXED] = 1.0 if boxed else 0.0
+    memory[NAV.g + EP_BOXED] = 1.0 if boxed else 0.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def nav_select(memory, params, dt):
     """Integrate the navigator for one step; the acting antibody."""
-    net.integrate(memory, N_NAV, N_NAV_EPITOPES, _NAV_A, _NAV_a, _NAV_M, _NAV_P, _NAV_GAIN,
-                  _NAV_G, _NAV_m, _NAV_ACC, _NAV_NET, _NAV_FRESH, params[_ALPHA], params[_BETA],
-                  params[_DECAY], dt, int(params[_NSUB]), params[_A_LO], params[_A_HI])
-    return net.winner(memory, N_NAV, _NAV_a, _NAV_RANK, AB_STRAIGHT, params[_A_LO])
+    net.integrate(memory, NAV, params[_ALPHA], params[_BETA], params[_DECAY], dt,
+                  np.intp(params[_NSUB]), params[_A_LO], params[_A_HI])
+    return net.winner(memory, NAV, AB_STRAIGHT, params[_A_LO])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def nav_act(w, obs, memory, params, seed, robot, step, out):
     """Write the motion command of antibody w; starts an avoidance episode when needed."""
     theta = obs[OBS_THETA]
@@ -438,27 +435,26 @@ def nav_act(w, obs, memory, params, seed, robot, step, out):
         out[CMD_OMEGA] = memory[MEM_TURN_SIGN] * params[_BACK_W]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def pick_antigen(obs, memory):
     """The pick-up network's antigen: (empty & ahead, holding & ahead, nothing ahead)."""
     ahead = obs[OBS_PUCK_AHEAD] > 0.0
     holding = obs[OBS_HOLDING] > 0.0
-    memory[_PK_G + AB_PICK] = 1.0 if ahead and not holding else 0.0
-    memory[_PK_G + AB_DROP] = 1.0 if ahead and holding else 0.0
-    memory[_PK_G + AB_IGNORE] = 0.0 if ahead else 1.0
+    memory[PICK.g + AB_PICK] = 1.0 if ahead and not holding else 0.0
+    memory[PICK.g + AB_DROP] = 1.0 if ahead and holding else 0.0
+    memory[PICK.g + AB_IGNORE] = 0.0 if ahead else 1.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def pick_select(memory, params, dt):
-    net.integrate(memory, N_PICK, N_PICK_EPITOPES, _PK_A, _PK_a, _PK_M, _PK_P, _PK_GAIN, _PK_G,
-                  _PK_m, _PK_ACC, _PK_NET, _PK_FRESH, params[_P_ALPHA], params[_P_BETA],
-                  params[_P_DECAY], dt, int(params[_NSUB]), params[_P_LO], params[_A_HI])
-    w = net.winner(memory, N_PICK, _PK_a, _PK_RANK, AB_IGNORE, params[_P_LO])
+    net.integrate(memory, PICK, params[_P_ALPHA], params[_P_BETA], params[_P_DECAY], dt,
+                  np.intp(params[_NSUB]), params[_P_LO], params[_A_HI])
+    w = net.winner(memory, PICK, AB_IGNORE, params[_P_LO])
     memory[MEM_PICK_WINNER] = w
     return w
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def finish(pw, obs, memory, params, seed, robot, step, out):
     """Grip command from the pick-up winner pw, the put-down manoeuvre, and the motion:
     the navigator's command already in ``out`` unless a manoeuvre is running."""
@@ -480,7 +476,7 @@ def finish(pw, obs, memory, params, seed, robot, step, out):
     mo.keep_grip(out, grip)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def request_senses(memory, step, out):
     """Ask for the concentration detectors only for a step that reads them: the goal
     sector is chosen again once ``MEM_NEXT_STEER`` is reached (or after a drop)."""

@@ -91,7 +91,7 @@ def init_memory(params: NamedTuple, n_robots: int, n_memory: int = N_MEMORY) -> 
     return immune.init_memory(params, n_robots, n_memory)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def nav_emotion(obs, memory, params):
     """Update gamma_nav and set the goal-following antibodies' gain (after nav_antigen)."""
     n_ir = 0.0

@@ -80,7 +80,7 @@ def init_memory(params: NamedTuple, n_robots: int) -> np.ndarray:
     return ia.init_memory(params, n_robots, N_MEMORY)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline='always')
 def pick_emotion(obs, memory, params):
     """Update gamma_pick; with a puck held and one ahead, let the advisor rewrite the
     pick-up antigen (after pick_antigen). Returns the advice."""

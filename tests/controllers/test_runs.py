@@ -50,3 +50,20 @@ def test_same_seed_same_run():
     b = swarm.run(scen, "immune_amygdala_advisor", seed=9)
     np.testing.assert_array_equal(a.records.puck_xy, b.records.puck_xy)
     np.testing.assert_array_equal(a.records.robot_xy, b.records.robot_xy)
+
+
+def test_the_pickup_networks_suppression_weight_changes_no_run():
+    """K = M^T - M cancels the pick-up network's symmetric suppression (docs/models.md
+    §3): runs with any p_suppress are the same run, while a weight of the navigator's
+    asymmetric matrix changes it."""
+    scen = swarm.apply_overrides(swarm.canonical_scenario(), ["time.limit_s=1800"])
+
+    def trace(**params):
+        r = swarm.run(scen, "immune_amygdala_advisor", seed=3, controller_params=params)
+        return r.records.robot_xy, r.records.puck_xy
+
+    base = trace()
+    for p_suppress in (0.0, 5.0):
+        for got, want in zip(trace(p_suppress=p_suppress), base, strict=True):
+            np.testing.assert_array_equal(got, want)
+    assert not np.array_equal(trace(s_obstacle=1.0)[0], base[0])
