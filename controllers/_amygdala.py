@@ -53,14 +53,33 @@ def extend_params(name: str, base: type, extra: type) -> type:
     return cls
 
 
+#: memory entries a ``relax`` keeps: the last exponent and its exponential
+RELAX_MEMORY = 2
+
+
+def init_relax(memory, slot: int) -> None:
+    """A valid kept pair for ``relax``: exp(0) = 1."""
+    memory[:, slot] = 0.0
+    memory[:, slot + 1] = 1.0
+
+
 @njit(cache=True, _nrt=False, inline='always')
-def relax(gamma, s, rise, decay, dt):
-    """gamma after dt of d gamma/dt = rise s (1 - gamma) - decay gamma, s constant."""
+def relax(gamma, s, rise, decay, dt, memory, slot):
+    """gamma after dt of d gamma/dt = rise s (1 - gamma) - decay gamma, s constant.
+
+    The step's factor exp(-(rise s + decay) dt) is kept at memory[slot:slot + 2] with
+    its exponent and taken again only when the exponent changes: s is mostly 0 or 1
+    and the exponent the same from step to step, so most steps skip the ``exp``; the
+    result is the same number either way."""
     lam = rise * s + decay
     if lam <= 0.0:
         return gamma
     g_inf = rise * s / lam
-    g = g_inf + (gamma - g_inf) * math.exp(-lam * dt)
+    x = -lam * dt
+    if memory[slot] != x:
+        memory[slot] = x
+        memory[slot + 1] = math.exp(x)
+    g = g_inf + (gamma - g_inf) * memory[slot + 1]
     return min(max(g, 0.0), 1.0)
 
 

@@ -63,7 +63,8 @@ _MID = field_index(Params, "gamma_mid")
 _HIGH = field_index(Params, "gamma_high")
 
 MEM_GAMMA_NAV = immune.N_MEMORY
-N_MEMORY = immune.N_MEMORY + 1
+MEM_RELAX_NAV = immune.N_MEMORY + 1    # gamma_nav's kept exponential (amy.relax)
+N_MEMORY = MEM_RELAX_NAV + amy.RELAX_MEMORY
 _NAV_GAIN = immune.NAV.gain
 _MEM_GOAL_SECTOR = immune.MEM_GOAL_SECTOR
 _MEM_GOAL_BEARING = immune.MEM_GOAL_BEARING
@@ -88,7 +89,9 @@ def validate(p: NamedTuple, controller: str = "immune_amygdala") -> None:
 
 def init_memory(params: NamedTuple, n_robots: int, n_memory: int = N_MEMORY) -> np.ndarray:
     """immune's state plus gamma_nav = 0 (calm)."""
-    return immune.init_memory(params, n_robots, n_memory)
+    m = immune.init_memory(params, n_robots, n_memory)
+    amy.init_relax(m, MEM_RELAX_NAV)
+    return m
 
 
 @njit(cache=True, _nrt=False, inline='always')
@@ -102,7 +105,8 @@ def nav_emotion(obs, memory, params):
         v = v * math.cos(memory[_MEM_GOAL_BEARING])
     s = amy.nav_stimulation(n_ir, obs[OBS_BLOCKED], v / obs[OBS_V_MAX], params[_W_OBS],
                             params[_W_BLOCK], params[_W_PROG])
-    g = amy.relax(memory[MEM_GAMMA_NAV], s, params[_RISE], params[_DECAY], obs[OBS_DT])
+    g = amy.relax(memory[MEM_GAMMA_NAV], s, params[_RISE], params[_DECAY], obs[OBS_DT], memory,
+                  MEM_RELAX_NAV)
     memory[MEM_GAMMA_NAV] = g
     gain = amy.goal_gain(g, params[_LOW], params[_MID], params[_HIGH])
     for i in range(5):

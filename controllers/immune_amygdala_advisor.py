@@ -57,7 +57,8 @@ _LARGE = field_index(Params, "large_cluster")
 
 MEM_GAMMA_PICK = ia.N_MEMORY
 MEM_ADVICE = ia.N_MEMORY + 1
-N_MEMORY = ia.N_MEMORY + 2
+MEM_RELAX_PICK = ia.N_MEMORY + 2      # gamma_pick's kept exponential (amy.relax)
+N_MEMORY = MEM_RELAX_PICK + amy.RELAX_MEMORY
 _PK_G = immune.PICK.g
 
 ADVISOR_LIMITS = {
@@ -77,7 +78,9 @@ def validate(p: NamedTuple, controller: str = "immune_amygdala_advisor") -> None
 
 def init_memory(params: NamedTuple, n_robots: int) -> np.ndarray:
     """immune_amygdala's state plus gamma_pick = 0 and no advice."""
-    return ia.init_memory(params, n_robots, N_MEMORY)
+    m = ia.init_memory(params, n_robots, N_MEMORY)
+    amy.init_relax(m, MEM_RELAX_PICK)
+    return m
 
 
 @njit(cache=True, _nrt=False, inline='always')
@@ -88,7 +91,7 @@ def pick_emotion(obs, memory, params):
     c = 1.0 if holding else 0.0
     # decay only with an empty gripper: carrying, gamma_pick climbs toward 1
     g = amy.relax(memory[MEM_GAMMA_PICK], c, params[_P_RISE], params[_P_DECAY] * (1.0 - c),
-                  obs[OBS_DT])
+                  obs[OBS_DT], memory, MEM_RELAX_PICK)
     memory[MEM_GAMMA_PICK] = g
     advice = amy.ADVICE_NONE
     if holding and obs[OBS_PUCK_AHEAD] > 0.0:

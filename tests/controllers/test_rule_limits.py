@@ -39,9 +39,16 @@ def test_navigation_stimulation_by_hand(n_ir, blocked, progress, expected):
 
 def test_relaxation_is_the_exact_solution_of_the_linear_law():
     # d g/dt = rise s (1 - g) - decay g with s = 1, rise 2, decay 1: g_inf = 2/3, rate 3
-    g = amy.relax(0.2, 1.0, 2.0, 1.0, 0.5)
+    kept = np.zeros((1, amy.RELAX_MEMORY))
+    amy.init_relax(kept, 0)
+    row = kept[0]
+    g = amy.relax(0.2, 1.0, 2.0, 1.0, 0.5, row, 0)
     assert g == pytest.approx(2 / 3 + (0.2 - 2 / 3) * math.exp(-1.5), rel=1e-14)
-    assert amy.relax(0.4, 0.0, 2.0, 0.0, 10.0) == 0.4      # no rise, no decay: held
+    assert tuple(row) == (-1.5, math.exp(-1.5))                  # the factor kept
+    assert amy.relax(0.2, 1.0, 2.0, 1.0, 0.5, row, 0) == g      # and used again
+    # another exponent takes the exponential again (s = 0: decay alone, rate 1)
+    assert amy.relax(0.5, 0.0, 2.0, 1.0, 0.5, row, 0) == 0.5 * math.exp(-0.5)
+    assert amy.relax(0.4, 0.0, 2.0, 0.0, 10.0, row, 0) == 0.4    # no rise, no decay: held
 
 
 @pytest.mark.parametrize("name", ["random_walk", "concentration"])
