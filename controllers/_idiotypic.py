@@ -186,6 +186,9 @@ def _at(x):
     return np.uintp(np.intp(x))
 
 
+_ONE = np.uintp(1)
+
+
 @njit(cache=True, _nrt=False, inline='always')
 def squash(A):
     """a = 1 / (1 + exp(0.5 - A)), the squashed concentration [lit]."""
@@ -200,8 +203,10 @@ def affinities(mem, lay):
     for k in range(lay.n_ag):
         gk = mem[lay.g + k]
         if gk != 0.0:
-            for e in range(_at(mem[lay.p_start + k]), _at(mem[lay.p_start + k + 1])):
+            e, end = _at(mem[lay.p_start + k]), _at(mem[lay.p_start + k + 1])
+            while e < end:
                 mem[_at(mem[e])] += mem[e + np.uintp(lay.n_para)] * gk
+                e += _ONE
 
 
 @njit(cache=True, _nrt=False, inline='always')
@@ -224,8 +229,10 @@ def integrate(mem, lay, alpha, beta, k, dt, n_sub, A_lo, A_hi):
             if mem[lay.stale + i] != 0.0:
                 # alpha (sum_j m_ji a_j - sum_k m_ik a_k) = alpha sum_j K_ij a_j
                 s = 0.0
-                for e in range(_at(mem[lay.row + i]), _at(mem[lay.row + i + 1])):
+                e, end = _at(mem[lay.row + i]), _at(mem[lay.row + i + 1])
+                while e < end:
                     s += mem[e + np.uintp(lay.n_terms)] * mem[_at(mem[e])]
+                    e += _ONE
                 mem[lay.net + i] = s
                 mem[lay.stale + i] = 0.0
         for i in range(lay.n):
@@ -239,8 +246,10 @@ def integrate(mem, lay, alpha, beta, k, dt, n_sub, A_lo, A_hi):
             if x != mem[lay.A + i]:  # a_i is kept equal to squash(A_i); most rest at a bound
                 mem[lay.A + i] = x
                 mem[lay.a + i] = squash(x)
-                for e in range(_at(mem[lay.dep_start + i]), _at(mem[lay.dep_start + i + 1])):
+                e, end = _at(mem[lay.dep_start + i]), _at(mem[lay.dep_start + i + 1])
+                while e < end:
                     mem[_at(mem[e])] = 1.0
+                    e += _ONE
                 moved = True
         if not moved:
             break  # a fixed point (every A_i held at a bound): later sub-steps change nothing
