@@ -53,26 +53,26 @@ PHASE_TURN = 2.0
 SECTOR_STEP = SECTOR_CENTRES[1] - SECTOR_CENTRES[2]
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def start_turn(memory, target):
     memory[MEM_PHASE] = PHASE_TURN
     memory[MEM_TARGET] = wrap_angle(target)
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def start_backoff(memory, steps, then_target):
     memory[MEM_PHASE] = PHASE_BACKOFF
     memory[MEM_LEFT] = steps
     memory[MEM_AFTER] = wrap_angle(then_target)
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def cruise(memory, target):
     memory[MEM_PHASE] = PHASE_CRUISE
     memory[MEM_TARGET] = wrap_angle(target)
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def act(memory, obs, cruise_speed, backoff_speed, turn_tol, out):
     """Write the motion part of ``out`` for the current phase (grip left as is)."""
     theta = obs[OBS_THETA]
@@ -98,7 +98,7 @@ def act(memory, obs, cruise_speed, backoff_speed, turn_tol, out):
     out[CMD_SPEED] = cruise_speed
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def turn_away_target(theta, ir, u_angle, u_sign, lo, hi):
     """Heading after turning away from the obstacles seen in the IR bits ir (5,).
 
@@ -116,7 +116,7 @@ def turn_away_target(theta, ir, u_angle, u_sign, lo, hi):
     return theta + sign * (lo + (hi - lo) * u_angle)
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def keep_grip(out, grip):
     out[CMD_GRIP] = grip
 
@@ -129,7 +129,7 @@ def deg(x: float) -> float:
     return math.radians(x)
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def any_obstacle(obs_ir0, obs_ir1, obs_ir2, obs_ir3, obs_ir4):
     return obs_ir0 + obs_ir1 + obs_ir2 + obs_ir3 + obs_ir4 > 0.0
 
@@ -142,7 +142,7 @@ def init_rule_memory(n_robots: int, n_memory: int) -> np.ndarray:
     return m
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def begin(memory, theta, step, wander_steps, mem_next_wander):
     """On a robot's first step: cruise along its heading, schedule the first wander."""
     if math.isnan(memory[MEM_TARGET]):
@@ -150,18 +150,18 @@ def begin(memory, theta, step, wander_steps, mem_next_wander):
         memory[mem_next_wander] = step + wander_steps
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def request_concentration(out, step, next_read):
     """Ask for the concentration detectors at the next step only if it reads them: a
     controller that reads them from step ``next_read`` on (``out[CMD_SENSE]``; the other
     senses' bits are left as they are)."""
-    mask = np.intp(out[CMD_SENSE]) & ~SENSE_BIT_CONCENTRATION
+    mask = int(out[CMD_SENSE]) & ~SENSE_BIT_CONCENTRATION
     if step + 1 >= next_read:
         mask |= SENSE_BIT_CONCENTRATION
     out[CMD_SENSE] = mask
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def should_put_down(obs):
     """Rule 3's trigger: holding with a puck ahead (Tsankova's gripper), or the scoop
     has just left its pucks by itself (Beckers mode, where grip commands are ignored
@@ -171,7 +171,7 @@ def should_put_down(obs):
     return obs[OBS_GRIP_MODE] == 0.0 and obs[OBS_HOLDING] > 0.0 and obs[OBS_PUCK_AHEAD] > 0.0
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def drop_back_off(memory, theta, dt, u_angle, u_sign, backoff_s, turn_min, turn_max):
     """Rule 'put down, back off, turn by a random angle' (docs/models.md §1), shared by
     every controller: reverse for ``backoff_s`` then turn by an angle uniform in
@@ -181,7 +181,7 @@ def drop_back_off(memory, theta, dt, u_angle, u_sign, backoff_s, turn_min, turn_
     start_backoff(memory, max(0, round(backoff_s / dt)), theta + s * turn)
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def sector_by_preference(k):
     """The k-th sector in the tie-break order S3, S2, S4, S1, S5 (0-based indices):
     among equal readings the one closest to straight ahead wins, left before right."""
@@ -196,7 +196,7 @@ def sector_by_preference(k):
     return 4
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def sector_of_max(obs, first):
     """Sector (0..4) of the largest of obs[first:first + 5]; -1 when all are zero.
     Ties go to the sector closest to straight ahead (``sector_by_preference``)."""
@@ -211,7 +211,7 @@ def sector_of_max(obs, first):
     return best
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def sector_of_min_nonzero(obs, first):
     """Sector (0..4) of the smallest non-zero of obs[first:first + 5]; -1 when all
     are zero. Ties as in ``sector_of_max``."""
@@ -226,14 +226,14 @@ def sector_of_min_nonzero(obs, first):
     return best
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def sector_centre(s, sector_step):
     """Centre bearing (rad, relative to the heading) of sector s (0 = S1, leftmost):
     +2, +1, 0, -1, -2 sector steps (docs/models.md §0: 36 deg)."""
     return (2 - s) * sector_step
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def sector_of_bearing(bearing, sector_step):
     """Sector (0..4) whose centre is closest to a relative bearing (rad); bearings
     beyond the outer sectors map to S1 (left) or S5 (right)."""
@@ -245,7 +245,7 @@ def sector_of_bearing(bearing, sector_step):
     return int(2 - k)
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def goal_point(x, y, theta, bearing, distance):
     """World point (m) at ``distance`` and ``bearing`` (relative to the heading theta) from
     (x, y): where a sector's pucks' centroid lies (``OBS_CONC_BEARING``, ``OBS_CONC_DISTANCE``)."""
@@ -253,7 +253,7 @@ def goal_point(x, y, theta, bearing, distance):
     return x + distance * math.cos(a), y + distance * math.sin(a)
 
 
-@njit(cache=True, _nrt=False, inline='always')
+@njit(cache=True, _nrt=False)
 def pursue(gx, gy, x, y, reach, heading):
     """World heading from (x, y) toward the goal point (gx, gy); within ``reach`` m of it,
     ``heading`` is kept (passing over the point must not turn the robot round)."""
