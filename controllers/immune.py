@@ -292,8 +292,8 @@ def build_pickup(p: NamedTuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return M, P, rank
 
 
-# the networks' blocks, with room for the non-zero entries of the designed matrices
-# (their pattern does not depend on the weights' values, only on which are non-zero)
+# the networks' blocks, with room for the non-zero entries of the designed matrices: every
+# default weight is non-zero, so no other weights give more (write_network refuses more)
 NAV = net.layout(N_NAV, N_NAV_EPITOPES, mo.MOTION_MEMORY + 10,
                  *net.capacity(*build_navigator(Params())[:2]))
 PICK = net.layout(N_PICK, N_PICK_EPITOPES, NAV.end, *net.capacity(*build_pickup(Params())[:2]))
