@@ -441,7 +441,7 @@ def main() -> None:
     if missing:
         sys.exit(f"profile_lines needs {', '.join(missing)} on the PATH "
                  "(Linux perf or valgrind, binutils)")
-    caches = per_core_caches()   # simulated with --misses
+    caches = per_core_caches() if args.misses else None   # simulated with --misses
     env = dict(os.environ, NUMBA_DEBUGINFO="1", NUMBA_CACHE_DIR=str(CACHE),
                **host_cpu(runnable_by_valgrind=args.instructions))
     with tempfile.TemporaryDirectory() as tmp:

@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from swarm.kernels import rng
+from swarm.kernels.collide import obstacle_clearance
 from swarm.kernels.place import disc_cells, first_overlap, place_discs
 from swarm.params import WorldParams
 from swarm.scenario import Scenario, ScenarioError, puck_layout_points
@@ -92,7 +93,7 @@ def _start_poses(s: Scenario, wp: WorldParams, obst: Obstacles, seed: int) -> np
 
 def _random_pucks(s: Scenario, obst: Obstacles, seed: int) -> np.ndarray:
     n = s.pucks.count
-    pts = np.zeros((n, 3))               # x, y and an unused heading column
+    pts = np.zeros((n, 2))
     k = place_discs(seed, rng.STREAM_PUCK_LAYOUT, False, s.pucks.radius, s.arena.width,
                     s.arena.height, obst.circles, obst.rects, s.pucks.placement_tries, pts,
                     disc_cells(n))
@@ -100,13 +101,7 @@ def _random_pucks(s: Scenario, obst: Obstacles, seed: int) -> np.ndarray:
         raise ScenarioError(f"pucks.count: could not place puck {k + 1} of "
                             f"{n} without overlap after pucks.placement_tries = "
                             f"{s.pucks.placement_tries} tries; lower pucks.count")
-    return np.ascontiguousarray(pts[:, :2])
-
-
-def _obstacle_clear(x: float, y: float, r: float, obst: Obstacles) -> bool:
-    from swarm.kernels.collide import obstacle_clearance
-
-    return obstacle_clearance(x, y, obst.circles, obst.rects) >= r
+    return pts
 
 
 def initial_state(s: Scenario, wp: WorldParams, seed: int) -> tuple[Robots, Pucks, Obstacles]:
@@ -119,7 +114,7 @@ def initial_state(s: Scenario, wp: WorldParams, seed: int) -> tuple[Robots, Puck
         puck_xy = pts
         if len(obst.circles) or len(obst.rects):
             for k, (x, y) in enumerate(puck_xy):
-                if not _obstacle_clear(x, y, s.pucks.radius, obst):
+                if obstacle_clearance(x, y, obst.circles, obst.rects) < s.pucks.radius:
                     raise ScenarioError(f"pucks: puck {k} at ({x:.4g}, {y:.4g}) lies inside "
                                         "a static obstacle")
     p = puck_xy.shape[0]

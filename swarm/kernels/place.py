@@ -115,9 +115,9 @@ def _clear(x, y, robots, radius, width, height, circles, rects):
 @njit(cache=True, _nrt=False)
 def place_discs(seed, stream, robots, radius, width, height, circles, rects, tries, out,
                 cells):
-    """Random discs into ``out`` (n, 3): x, y and, for robots, a heading. Try k of disc
-    i draws ``3 d, 3 d + 1, 3 d + 2`` (robots: x, y, heading) or ``2 d, 2 d + 1``
-    (pucks: x, y) of ``stream`` for i, d counting every try of the placement, x in
+    """Random discs into ``out``: (n, 3) x, y, heading for robots, (n, 2) x, y for
+    pucks. Try k of disc i draws ``3 d, 3 d + 1, 3 d + 2`` (robots: x, y, heading) or
+    ``2 d, 2 d + 1`` (pucks: x, y) of ``stream`` for i, d counting every try, x in
     [radius, width - radius) and y likewise. Returns -1 when every disc is placed,
     else the disc that found no free place in ``tries`` tries."""
     per_try = 3 if robots else 2
@@ -135,7 +135,8 @@ def place_discs(seed, stream, robots, radius, width, height, circles, rects, tri
                     not _overlaps(cells, x, y, cell, out, robots, radius):
                 out[i, 0] = x
                 out[i, 1] = y
-                out[i, 2] = th
+                if robots:
+                    out[i, 2] = th
                 _add(cells, i, x, y, cell)
                 placed = True
                 break

@@ -96,7 +96,8 @@ def test_sparse_sums_give_the_dense_kernel_bit_for_bit():
         M = rng.uniform(0, 1.5, (n, n)) * (rng.uniform(size=(n, n)) < 0.25)
         P = rng.uniform(0, 1, (n, n_ag)) * (rng.uniform(size=(n, n_ag)) < 0.3)
         lo, hi = -1.0, 3.0
-        lay = net.layout(n, n_ag, 3, *net.capacity(M, P))
+        n_terms, n_para = net.capacity(M, P)   # some layouts with room to spare
+        lay = net.layout(n, n_ag, 3, n_terms + trial % 3, n_para + trial % 2)
         row = np.zeros(lay.end + 2)
         net.write_network(row, lay, M, P, np.zeros(n), lo)
         gain = rng.choice([1.0, 0.5, -0.8], n)
