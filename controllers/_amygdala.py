@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from typing import Any, NamedTuple
 
+import numpy as np
 from numba import njit
 
 ADVICE_NONE = 0      # the plain pick-up network decides
@@ -57,8 +58,8 @@ def extend_params(name: str, base: type, extra: type) -> type:
 RELAX_MEMORY = 2
 
 
-def init_relax(memory, slot: int) -> None:
-    """A valid kept pair for ``relax``: exp(0) = 1."""
+def init_relax(memory: np.ndarray, slot: int) -> None:
+    """A valid kept pair for ``relax`` in every robot's row: exp(0) = 1."""
     memory[:, slot] = 0.0
     memory[:, slot + 1] = 1.0
 
