@@ -68,118 +68,113 @@ class RandomWalkNumpy(BatchController):
 
     def decide_batch(self, obs: np.ndarray, memory: np.ndarray, params: np.ndarray,
                      seed: int, step: int, out: np.ndarray) -> None:
-        # few, whole-array operations: at a few hundred robots each NumPy call costs
-        # about as much as its arithmetic, so the rare branches work on index arrays
         c = _constants(params, float(obs[0, OBS_DT]), float(obs[0, OBS_OMEGA_MAX]))
-        theta = obs[:, OBS_THETA]
-        phase = memory[:, mo.MEM_PHASE]      # views: writes go to memory
-        target = memory[:, mo.MEM_TARGET]
-        if np.isnan(np.add.reduce(target)):  # begin (a NaN target): cruise along the heading
+        # the transposes' rows are the columns, as views: o[OBS_THETA] is every robot's
+        # heading, and a row of a transpose is cheaper to take and index than a column
+        o, m, cmd = obs.T, memory.T, out.T
+        theta, phase, target = o[OBS_THETA], m[mo.MEM_PHASE], m[mo.MEM_TARGET]
+        if math.isnan(target.dot(target)):   # begin (a NaN target): cruise along the heading
             first = np.isnan(target)
             phase[first] = mo.PHASE_CRUISE
             target[first] = wrap_angles(theta[first])
-            memory[first, _MEM_NEXT] = step + c.wander_steps
-        cruising = phase == mo.PHASE_CRUISE
-        # any IR bit set; one matrix-vector product (a reduction along the short, strided
-        # axis costs five times as much at 1,000 robots): sums of 0/1 bits are exact
-        obstacle = obs[:, OBS_IR:OBS_IR + 5] @ _ONES5 > 0.0
-        holding = obs[:, OBS_HOLDING] > 0.0
-        put_down = obs[:, OBS_GRIP_EVENT] > 0.0                     # mo.should_put_down
-        if obs[0, OBS_GRIP_MODE] == 0.0:   # the gripper mode is the world's, one for all
-            put_down |= holding & (obs[:, OBS_PUCK_AHEAD] > 0.0)
-        event = cruising & (obstacle | (memory[:, _MEM_NEXT] <= step))  # rule 1 or rule 4
-        event |= put_down                                               # rule 3 before them
-        drawn = event.nonzero()[0]
-        dropping = self._rules(memory, obs, c, seed, step, drawn, put_down[drawn],
+            m[_MEM_NEXT][first] = step + c.wander_steps
+        cruising = phase == _CRUISE
+        # any IR bit set: one product with a vector of ones (sums of 0/1 bits are exact)
+        obstacle = _ONES5 @ o[OBS_IR:OBS_IR + 5] > _ZERO
+        # rule 3's trigger (mo.should_put_down): a grip event, or holding with a puck ahead
+        # where the gripper obeys commands (the gripper mode is the world's, one for all);
+        # the readings are counts >= 0, so a sum and a product are the "or" and the "and"
+        trigger = o[OBS_GRIP_EVENT]
+        if obs[0, OBS_GRIP_MODE] == 0.0:
+            trigger = trigger + o[OBS_HOLDING] * o[OBS_PUCK_AHEAD]
+        put_down = trigger > _ZERO
+        # rule 3 first, then rule 1 or rule 4 while cruising: the robots that draw now
+        drawn = ((obstacle | (m[_MEM_NEXT] <= step)) & cruising | put_down).nonzero()[0]
+        dropping = self._rules(m, o, c, seed, step, drawn, put_down[drawn],
                                obstacle[drawn]) if drawn.size else drawn
-        # rule 2: ready to scoop while cruising with an empty gripper (rule 3's robots
-        # now back off, so they keep; then they drop): True and False are GRIP_PICK, GRIP_KEEP
-        out[:, CMD_GRIP] = np.greater(phase == mo.PHASE_CRUISE, holding)
+        # rule 2: ready to scoop while cruising with an empty gripper, holding a count below
+        # True's 1 (rule 3's robots now back off, so they keep; then they drop): True and
+        # False are GRIP_PICK and GRIP_KEEP
+        grip = cmd[CMD_GRIP]
+        np.less(o[OBS_HOLDING], phase == _CRUISE, out=grip)
         if dropping.size:
-            out[dropping, CMD_GRIP] = GRIP_DROP
-        self._act(memory, theta, c, out)
+            grip[dropping] = GRIP_DROP
+        self._act(m, theta, c, cmd)
 
     @staticmethod
-    def _rules(memory: np.ndarray, obs: np.ndarray, c: Any, seed: int, step: int,
+    def _rules(m: np.ndarray, o: np.ndarray, c: Any, seed: int, step: int,
                drawn: np.ndarray, put_down: np.ndarray, obstacle: np.ndarray) -> np.ndarray:
         """Rules 3, 1 and 4 for the robots ``drawn`` (those that draw random numbers now),
-        in random_walk's priority: put down > turn away > wander. Returns the robots
-        that put down."""
-        u = rng.uniform_array(seed, rw.STREAM, drawn[:, None], step, _DRAWS)
-        theta = obs[drawn, OBS_THETA]
+        in random_walk's priority: put down > turn away > wander; ``m`` and ``o`` are
+        the memory and observations transposed. Returns the robots that put down."""
+        u = rng.uniform_array(seed, rw.STREAM, drawn[:, None], step, _DRAWS).T  # u[k]: draw k
+        theta = o[OBS_THETA][drawn]
+        phase, target = m[mo.MEM_PHASE], m[mo.MEM_TARGET]
         dropping = drawn[put_down]
         if dropping.size:   # rule 3 (and Beckers' release): put down, back off, random turn
-            uk = u[put_down]
-            side = np.where(uk[:, 1] < 0.5, 1.0, -1.0)
-            turn = c.drop_lo + (c.drop_hi - c.drop_lo) * uk[:, 0]
-            memory[dropping, mo.MEM_PHASE] = mo.PHASE_BACKOFF
-            memory[dropping, mo.MEM_LEFT] = c.backoff_steps
-            memory[dropping, mo.MEM_AFTER] = wrap_angles(theta[put_down] + side * turn)
-            rest = ~put_down
-        else:
-            rest = np.ones_like(put_down)
-        k = rest & obstacle
+            side = np.where(u[1][put_down] < 0.5, 1.0, -1.0)
+            turn = c.drop_lo + c.drop_span * u[0][put_down]
+            phase[dropping] = mo.PHASE_BACKOFF
+            m[mo.MEM_LEFT][dropping] = c.backoff_steps
+            m[mo.MEM_AFTER][dropping] = wrap_angles(theta[put_down] + side * turn)
+        k = obstacle > put_down
         r = drawn[k]
         if r.size:   # rule 1: turn away by a random angle (mo.turn_away_target)
-            uk = u[k]
-            ir = obs[r, OBS_IR:OBS_IR + 5]
-            left = ir[:, 0] + ir[:, 1]
-            right = ir[:, 3] + ir[:, 4]
-            sign = np.where(uk[:, 3] < 0.5, 1.0, -1.0)
-            sign[left > right] = -1.0
-            sign[right > left] = 1.0
-            memory[r, mo.MEM_PHASE] = mo.PHASE_TURN
-            memory[r, mo.MEM_TARGET] = wrap_angles(
-                theta[k] + sign * (c.avoid_lo + (c.avoid_hi - c.avoid_lo) * uk[:, 2]))
-        k = rest > obstacle
+            # away from the side with more bits set, else to a random side: left - right
+            # is an integer, so half a unit towards the random side decides only the ties
+            left_minus_right = _LEFT_MINUS_RIGHT @ o[OBS_IR:OBS_IR + 5, r]
+            sign = np.sign((u[3][k] < 0.5) - (left_minus_right + 0.5))
+            phase[r] = mo.PHASE_TURN
+            target[r] = wrap_angles(theta[k] + sign * (c.avoid_lo + c.avoid_span * u[2][k]))
+        k = ~(obstacle | put_down)
         r = drawn[k]
         if r.size:   # rule 4: a random heading change every few seconds
-            w = 2.0 * u[k, 4] - 1.0
-            memory[r, mo.MEM_TARGET] = wrap_angles(memory[r, mo.MEM_TARGET] + w * c.wander_max
-                                                   * _D2R)
-            memory[r, _MEM_NEXT] = step + c.wander_steps
+            w = 2.0 * u[4][k] - 1.0
+            target[r] = wrap_angles(target[r] + w * c.wander_max * _D2R)
+            m[_MEM_NEXT][r] = step + c.wander_steps
         return dropping
 
     @staticmethod
-    def _act(memory: np.ndarray, theta: np.ndarray, c: Any, out: np.ndarray) -> None:
-        """``mo.act`` over all robots: the phase changes first, then every command row
-        (heading mode), then the rows that reverse or turn on the spot."""
-        phase = memory[:, mo.MEM_PHASE]
-        target = memory[:, mo.MEM_TARGET]
-        rev = spin = None
-        back = (phase == mo.PHASE_BACKOFF).nonzero()[0]
-        if back.size:
-            left = memory[back, mo.MEM_LEFT]
-            going = left > 0.0
-            rev = back[going]
-            memory[rev, mo.MEM_LEFT] = left[going] - 1.0
-            done = back[~going]                      # backed off: turn to the heading chosen
-            if done.size:
-                phase[done] = mo.PHASE_TURN
-                target[done] = memory[done, mo.MEM_AFTER]   # stored wrapped
-        turn = (phase == mo.PHASE_TURN).nonzero()[0]
-        if turn.size:
-            err = wrap_angles(target[turn] - theta[turn])
-            turning = np.abs(err) > c.turn_tol
-            phase[turn[~turning]] = mo.PHASE_CRUISE  # within tolerance: cruise on
-            spin = turn[turning]
-        out[:, CMD_MODE] = MODE_HEADING
-        out[:, CMD_HEADING] = target
-        out[:, CMD_SPEED] = c.cruise_speed
-        if rev is not None and rev.size:   # mode, v, omega in one write (CMD_V, CMD_OMEGA
-            out[rev[:, None], _VELOCITY_SLOTS] = c.reverse_row   # share the heading's slots)
-        if spin is not None and spin.size:
-            out[spin[:, None], _MODE_V_SLOTS] = _SPIN_MODE_V
-            out[spin, CMD_OMEGA] = np.minimum(np.maximum(err[turning] / c.dt, -c.omega_max),
-                                              c.omega_max)
+    def _act(m: np.ndarray, theta: np.ndarray, c: Any, cmd: np.ndarray) -> None:
+        """``mo.act`` over all robots (``m`` and ``cmd`` transposed): whole-array steps,
+        each robot's phase deciding which values it takes."""
+        phase, left, target = m[mo.MEM_PHASE], m[mo.MEM_LEFT], m[mo.MEM_TARGET]
+        backing = phase == _BACKOFF
+        reversing = backing & (left > _ZERO)
+        np.subtract(left, reversing, out=left)        # one step less; the others' - 0.0
+        done = (backing ^ reversing).nonzero()[0]     # backed off: turn to the heading chosen
+        if done.size:
+            phase[done] = mo.PHASE_TURN
+            target[done] = m[mo.MEM_AFTER][done]       # stored wrapped
+        err = wrap_angles(target - theta)
+        turning = phase == _TURN
+        spinning = turning & (np.abs(err) > c.turn_tol)
+        np.copyto(phase, mo.PHASE_CRUISE, where=turning ^ spinning)  # within tolerance
+        # heading mode (target, cruise speed) but for the reversing and spinning robots:
+        # velocity mode (v, omega) in the same two slots
+        np.bitwise_or(reversing, spinning, out=cmd[CMD_MODE])
+        cmd[CMD_HEADING] = target
+        cmd[CMD_SPEED].fill(c.cruise_speed)
+        v, omega = cmd[CMD_V], cmd[CMD_OMEGA]
+        rev = reversing.nonzero()[0]
+        if rev.size:
+            v[rev] = c.reverse_v
+            omega[rev] = 0.0
+        spin = spinning.nonzero()[0]
+        if spin.size:
+            v[spin] = 0.0
+            omega[spin] = np.minimum(np.maximum(err[spin] / c.dt, -c.omega_max), c.omega_max)
 
 
 _DRAWS = np.arange(5)[None, :]   # random_walk's draws 0-4 at one step
 assert (GRIP_KEEP, GRIP_PICK) == (0.0, 1.0)   # rule 2's grip written as a boolean
+assert (MODE_HEADING, MODE_VELOCITY) == (0.0, 1.0)   # and the mode
+assert (CMD_V, CMD_OMEGA) == (CMD_HEADING, CMD_SPEED) == (1, 2)
 _ONES5 = np.ones(5)
-_VELOCITY_SLOTS = np.array([CMD_MODE, CMD_V, CMD_OMEGA])
-_MODE_V_SLOTS = _VELOCITY_SLOTS[:2]
-_SPIN_MODE_V = np.array([MODE_VELOCITY, 0.0])   # turning on the spot: mode, v
+_LEFT_MINUS_RIGHT = np.array([1.0, 1.0, 0.0, -1.0, -1.0])   # S1, S2 left; S4, S5 right
+# constants as 0-d arrays: NumPy converts a Python float operand on every call
+_ZERO, _CRUISE, _BACKOFF, _TURN = (np.array(x) for x in (
+    0.0, mo.PHASE_CRUISE, mo.PHASE_BACKOFF, mo.PHASE_TURN))
 
 
 class _Constants(NamedTuple):
@@ -188,14 +183,13 @@ class _Constants(NamedTuple):
     backoff_steps: int
     wander_max: float
     drop_lo: float
-    drop_hi: float
+    drop_span: float      # drop_hi - drop_lo, as random_walk computes it
     avoid_lo: float
-    avoid_hi: float
+    avoid_span: float
     cruise_speed: float
-    backoff_speed: float
+    reverse_v: float      # -backoff_speed
     turn_tol: float
     omega_max: float
-    reverse_row: np.ndarray   # a backing-off robot's mode, v, omega
 
 
 _CACHE: dict = {}
@@ -207,16 +201,17 @@ def _constants(params: np.ndarray, dt: float, omega_max: float) -> _Constants:
     key = (params.tobytes(), dt, omega_max)
     c = _CACHE.get(key)
     if c is None:
-        p = {name: params[i] for name, i in rw.P.items()}
+        p = {name: float(params[i]) for name, i in rw.P.items()}
+        drop_lo, drop_hi = p["drop_turn_min_deg"] * _D2R, p["drop_turn_max_deg"] * _D2R
+        avoid_lo, avoid_hi = p["avoid_min_deg"] * _D2R, p["avoid_max_deg"] * _D2R
         c = _Constants(
             dt=dt, wander_steps=max(1, round(p["wander_period_s"] / dt)),
             backoff_steps=max(0, round(p["backoff_s"] / dt)),
             wander_max=p["wander_max_deg"],
-            drop_lo=p["drop_turn_min_deg"] * _D2R, drop_hi=p["drop_turn_max_deg"] * _D2R,
-            avoid_lo=p["avoid_min_deg"] * _D2R, avoid_hi=p["avoid_max_deg"] * _D2R,
-            cruise_speed=p["cruise_speed"], backoff_speed=p["backoff_speed"],
-            turn_tol=p["turn_tol_deg"] * _D2R, omega_max=omega_max,
-            reverse_row=np.array([MODE_VELOCITY, -p["backoff_speed"], 0.0]))
+            drop_lo=drop_lo, drop_span=drop_hi - drop_lo,
+            avoid_lo=avoid_lo, avoid_span=avoid_hi - avoid_lo,
+            cruise_speed=p["cruise_speed"], reverse_v=-p["backoff_speed"],
+            turn_tol=p["turn_tol_deg"] * _D2R, omega_max=omega_max)
         if len(_CACHE) > 32:
             _CACHE.clear()
         _CACHE[key] = c

@@ -30,10 +30,17 @@ def wrap_angles(a: np.ndarray) -> np.ndarray:
     """``wrap_angle`` of every element of an array (any shape), in one compiled loop: the
     compiled controllers' bits, for batch controllers, at about the cost of one NumPy
     operation (the same wrap in NumPy takes eight)."""
+    if type(a) is np.ndarray and a.ndim == 1 and a.dtype == _FLOAT64:   # the common case
+        out = np.empty(a.shape[0])
+        _wrap_angles_into(a, out)
+        return out
     a = np.asarray(a, dtype=np.float64)
     out = np.empty(a.shape)
     _wrap_angles_into(a.reshape(-1), out.reshape(-1))
     return out
+
+
+_FLOAT64 = np.dtype(np.float64)
 
 
 @njit(cache=True, _nrt=False)

@@ -104,11 +104,10 @@ def uniform_array(seed: int, stream: int, robot: np.ndarray | int, step: int,
                   draw: np.ndarray | int) -> np.ndarray:
     """``uniform`` over arrays: the draw of every robot index in ``robot`` (any shape,
     integers >= -1) at one step, broadcast against ``draw``: the compiled ``uniform`` of
-    each element, in one compiled loop (a few microseconds for a step's draws). The
+    each element, in one compiled loop (about a microsecond for a step's draws). The
     common shapes, one draw per robot or robots (k, 1) against draws (1, m), skip
     ``np.broadcast_arrays``, which costs more than the draws."""
-    robot = np.asarray(robot, dtype=np.int64)
-    draw = np.asarray(draw, dtype=np.int64)
+    robot, draw = _int64_array(robot), _int64_array(draw)
     seed, stream, step = int(seed), int(stream), int(step)
     if draw.ndim == 0:
         out = np.empty(robot.shape)
@@ -118,9 +117,17 @@ def uniform_array(seed: int, stream: int, robot: np.ndarray | int, step: int,
     r_shape, d_shape = robot.shape, draw.shape
     if robot.ndim == 2 and draw.ndim == 2 and r_shape[1] == 1 and d_shape[0] == 1:
         out = np.empty((r_shape[0], d_shape[1]))
-        _uniform_outer(seed, stream, robot.reshape(-1), step, draw.reshape(-1), out)
+        _uniform_outer(seed, stream, robot[:, 0], step, draw[0], out)
         return out
     robot, draw = np.broadcast_arrays(robot, draw)
     out = np.empty(robot.shape)
     _uniform_pairs(seed, stream, robot.ravel(), step, draw.ravel(), out.reshape(-1))
     return out
+
+
+_INT64 = np.dtype(np.int64)
+
+
+def _int64_array(x: np.ndarray | int) -> np.ndarray:
+    """``x`` as an int64 array, without a call when it is one already."""
+    return x if type(x) is np.ndarray and x.dtype == _INT64 else np.asarray(x, dtype=np.int64)
