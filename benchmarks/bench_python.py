@@ -1,7 +1,7 @@
 """Python controllers: the batch path beside the compiled loop and the per-robot Python path.
 
     python benchmarks/bench_python.py --out benchmarks/bench_python.json
-    python benchmarks/bench_python.py --quick                      # smoke, ~20 s
+    python benchmarks/bench_python.py --quick                      # smoke, seconds
 
 random_walk's rules three ways, in one process, on the same worlds and seeds:
 
@@ -22,10 +22,11 @@ extra is installed.
 
 Worlds: the canonical one for 2 robots, ``swarm.constant_density_scenario`` for 100
 and 1,000 (the robot density of the canonical arena). Each point steps a built world
-a fixed number of steps after ``WARMUP`` untimed ones, without records; its rate is
-robot-steps per CPU second of this thread (``time.thread_time``), the median of the
-repeats. The machine's load average is recorded beside the numbers, since the VM
-is shared: compare the paths within one run.
+the same number of steps (``STEPS``) on every path after ``WARMUP`` untimed ones,
+without records; its rate is robot-steps per CPU second of this thread
+(``time.thread_time``), the median of the repeats, in which the paths take turns. The
+machine's load average is recorded beside the numbers, since the VM is shared: compare
+the paths within one run.
 """
 
 from __future__ import annotations
@@ -68,9 +69,9 @@ from swarm.step import STATUS_FAULT, STATUS_OK, compiled_advance, python_advance
 ROBOTS = (2, 100, 1000)
 WARMUP = 20
 SEEDS = (11, 12, 13, 14, 15)
-#: robot-steps timed per repeat and path (the per-robot Python path is ~50x slower)
-BUDGET = {"compiled": 2_000_000, "batch_numpy": 1_000_000, "per_robot_python": 40_000,
-          "batch_floor": 1_000_000}
+#: steps timed per repeat at each robot count, the same window for every path (the
+#: per-robot Python path, ~50x slower than the compiled one, sets the budget)
+STEPS = {2: 20_000, 100: 2_000, 1000: 400}
 TARGETS = {"batch_numpy_at_100": 1e6, "batch_numpy_at_1000": 3e6,
            "batch_over_per_robot_at_100": 10.0}
 
@@ -150,30 +151,31 @@ def step_world(world: swarm.World, ctrl: Any, n_steps: int, warmup: int) -> tupl
 
 
 def measure(n: int, repeats: int, scale: float) -> dict:
-    """Every path at ``n`` robots: median robot-steps per CPU s, and whether the batch
-    path's final state equals the compiled one's (same seed, same steps)."""
+    """Every path at ``n`` robots over the same steps of the same worlds: median
+    robot-steps per CPU s, and whether the batch path's final state equals the compiled
+    one's. The paths take turns within each repeat, so a change in the shared machine's
+    speed falls on all of them alike; each repeat's ratios are kept too."""
     scenario = scenario_for(n)
     pucks = swarm.World(scenario, SEEDS[0], frozenset()).pucks.xy.shape[0]
-    out: dict[str, Any] = {"robots": n, "pucks": pucks}
-    finals: dict[str, list] = {}
-    for name, ctrl in PATHS.items():
-        steps = max(20, int(BUDGET[name] * scale) // n)
-        rates, states = [], []
-        for r in range(repeats):
+    steps = max(20, int(STEPS[n] * scale))
+    out: dict[str, Any] = {"robots": n, "pucks": pucks, "steps": steps}
+    rates: dict[str, list] = {name: [] for name in PATHS}
+    finals: dict[str, list] = {name: [] for name in PATHS}
+    for r in range(repeats):
+        for name, ctrl in PATHS.items():
             world = swarm.World(scenario, SEEDS[r % len(SEEDS)], senses_of(ctrl))
             cpu, memory = step_world(world, ctrl, steps, WARMUP)
-            rates.append(steps * n / cpu)
-            states.append((steps, world.robots.xy.copy(), world.pucks.xy.copy(), memory))
-        out[name] = {"steps": steps, "rates": rates,
-                     "median_robot_steps_per_cpu_s": statistics.median(rates)}
-        finals[name] = states
-    # the batch path's state after its own step count, against the compiled path rerun to it
-    same = []
-    for r, (steps, rxy, pxy, mem) in enumerate(finals["batch_numpy"]):
-        world = swarm.World(scenario, SEEDS[r % len(SEEDS)], frozenset())
-        _, cmem = step_world(world, random_walk.CONTROLLER, steps, WARMUP)
-        same.append(bool(np.array_equal(rxy, world.robots.xy)
-                         and np.array_equal(pxy, world.pucks.xy) and np.array_equal(mem, cmem)))
+            rates[name].append(steps * n / cpu)
+            finals[name].append((world.robots.xy.copy(), world.pucks.xy.copy(), memory))
+    for name in PATHS:
+        out[name] = {"steps": steps, "rates": rates[name],
+                     "median_robot_steps_per_cpu_s": statistics.median(rates[name])}
+    out["batch_over_per_robot_by_repeat"] = [
+        b / p for b, p in zip(rates["batch_numpy"], rates["per_robot_python"], strict=True)]
+    # the batch path's final state against the compiled path's, same seed and steps
+    same = [bool(np.array_equal(b[0], c[0]) and np.array_equal(b[1], c[1])
+                 and np.array_equal(b[2], c[2]))
+            for b, c in zip(finals["batch_numpy"], finals["compiled"], strict=True)]
     out["batch_equals_compiled"] = same
     med = {k: out[k]["median_robot_steps_per_cpu_s"] for k in PATHS}
     out["batch_over_per_robot"] = med["batch_numpy"] / med["per_robot_python"]
@@ -224,7 +226,7 @@ def measure_envs(repeats: int, scale: float) -> dict:
 
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="a tenth of the steps, one repeat")
     ap.add_argument("--out", default=None, help="JSON file (default: print only)")
     args = ap.parse_args(argv)
