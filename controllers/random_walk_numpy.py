@@ -92,11 +92,10 @@ class RandomWalkNumpy(BatchController):
         drawn = ((obstacle | (m[_MEM_NEXT] <= step)) & cruising | put_down).nonzero()[0]
         dropping = self._rules(m, o, c, seed, step, drawn, put_down[drawn],
                                obstacle[drawn]) if drawn.size else drawn
-        # rule 2: ready to scoop while cruising with an empty gripper, holding a count below
-        # True's 1 (rule 3's robots now back off, so they keep; then they drop): True and
-        # False are GRIP_PICK and GRIP_KEEP
+        # rule 2: ready to scoop while cruising with an empty gripper (rule 3's robots now
+        # back off, so they keep; then they drop): True and False are GRIP_PICK, GRIP_KEEP
         grip = cmd[CMD_GRIP]
-        np.less(o[OBS_HOLDING], phase == _CRUISE, out=grip)
+        grip[:] = (phase == _CRUISE) & (o[OBS_HOLDING] == _ZERO)
         if dropping.size:
             grip[dropping] = GRIP_DROP
         self._act(m, theta, c, cmd)
@@ -141,7 +140,8 @@ class RandomWalkNumpy(BatchController):
         phase, left, target = m[mo.MEM_PHASE], m[mo.MEM_LEFT], m[mo.MEM_TARGET]
         backing = phase == _BACKOFF
         reversing = backing & (left > _ZERO)
-        np.subtract(left, reversing, out=left)        # one step less; the others' - 0.0
+        rev = reversing.nonzero()[0]
+        left[rev] -= 1.0
         done = (backing ^ reversing).nonzero()[0]     # backed off: turn to the heading chosen
         if done.size:
             phase[done] = mo.PHASE_TURN
@@ -150,25 +150,26 @@ class RandomWalkNumpy(BatchController):
         turning = phase == _TURN
         spinning = turning & (np.abs(err) > c.turn_tol)
         np.copyto(phase, mo.PHASE_CRUISE, where=turning ^ spinning)  # within tolerance
+        spin = spinning.nonzero()[0]
         # heading mode (target, cruise speed) but for the reversing and spinning robots:
         # velocity mode (v, omega) in the same two slots
-        np.bitwise_or(reversing, spinning, out=cmd[CMD_MODE])
-        cmd[CMD_HEADING] = target
-        cmd[CMD_SPEED].fill(c.cruise_speed)
-        v, omega = cmd[CMD_V], cmd[CMD_OMEGA]
-        rev = reversing.nonzero()[0]
+        mode, heading_or_v, speed_or_omega = cmd[CMD_MODE], cmd[CMD_HEADING], cmd[CMD_SPEED]
+        mode.fill(MODE_HEADING)
+        heading_or_v[:] = target
+        speed_or_omega.fill(c.cruise_speed)
         if rev.size:
-            v[rev] = c.reverse_v
-            omega[rev] = 0.0
-        spin = spinning.nonzero()[0]
+            mode[rev] = MODE_VELOCITY
+            heading_or_v[rev] = c.reverse_v
+            speed_or_omega[rev] = 0.0
         if spin.size:
-            v[spin] = 0.0
-            omega[spin] = np.minimum(np.maximum(err[spin] / c.dt, -c.omega_max), c.omega_max)
+            mode[spin] = MODE_VELOCITY
+            heading_or_v[spin] = 0.0
+            speed_or_omega[spin] = np.minimum(np.maximum(err[spin] / c.dt, -c.omega_max),
+                                              c.omega_max)
 
 
 _DRAWS = np.arange(5)[None, :]   # random_walk's draws 0-4 at one step
 assert (GRIP_KEEP, GRIP_PICK) == (0.0, 1.0)   # rule 2's grip written as a boolean
-assert (MODE_HEADING, MODE_VELOCITY) == (0.0, 1.0)   # and the mode
 assert (CMD_V, CMD_OMEGA) == (CMD_HEADING, CMD_SPEED) == (1, 2)
 _ONES5 = np.ones(5)
 _LEFT_MINUS_RIGHT = np.array([1.0, 1.0, 0.0, -1.0, -1.0])   # S1, S2 left; S4, S5 right
