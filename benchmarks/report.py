@@ -283,6 +283,11 @@ def render_python(bench: dict) -> str:
         f"{us(p, 'batch_floor')}, NumPy batch {us(p, 'batch_numpy')}"
         for p in bench["points"])
     yes = {True: "yes", False: "**no**"}
+
+    def spread(p: dict) -> str:   # the range of the repeats' own ratios, where recorded
+        r = p.get("batch_over_per_robot_by_repeat")
+        return f" (repeats {min(r):.1f}-{max(r):.1f}x)" if r else ""
+
     envs = bench.get("environments", {"skipped": "not measured in this run"})
     if "skipped" in envs:
         env_text = f"RL environments: {envs['skipped']}."
@@ -298,8 +303,9 @@ def render_python(bench: dict) -> str:
 ## Python controllers (`bench_python.json`)
 
 `python benchmarks/bench_python.py --out benchmarks/bench_python.json`: random_walk's rules
-three ways in one process, on the same worlds and seeds (canonical for 2 robots, constant
-density for 100 and 1,000), robot-steps per CPU second (median of {bench['repeats']}; load
+three ways in one process, on the same worlds, seeds and steps (canonical for 2 robots,
+constant density for 100 and 1,000), robot-steps per CPU second (median of
+{bench['repeats']} repeats in which the paths take turns; load
 average {m['load_average_start'][0]:.2f} at the start, {m['load_average_end'][0]:.2f} at the
 end: on this shared VM compare the columns, measured side by side, more than the absolute
 numbers).
@@ -312,7 +318,7 @@ numbers).
 |---|---|---|
 | NumPy batch >= {t['batch_numpy_at_100']:,.0f} robot-steps/s at 100 robots | {by_n[100]['batch_numpy']['median_robot_steps_per_cpu_s']:,.0f} | {yes[met['batch_numpy_at_100']]} |
 | NumPy batch >= {t['batch_numpy_at_1000']:,.0f} robot-steps/s at 1,000 robots | {by_n[1000]['batch_numpy']['median_robot_steps_per_cpu_s']:,.0f} | {yes[met['batch_numpy_at_1000']]} |
-| NumPy batch >= {t['batch_over_per_robot_at_100']:.0f}x the per-robot Python path at 100 robots | {by_n[100]['batch_over_per_robot']:.1f}x | {yes[met['batch_over_per_robot_at_100']]} |
+| NumPy batch >= {t['batch_over_per_robot_at_100']:.0f}x the per-robot Python path at 100 robots | {by_n[100]['batch_over_per_robot']:.1f}x{spread(by_n[100])} | {yes[met['batch_over_per_robot_at_100']]} |
 
 Where the time goes, CPU microseconds per step: {costs}. The batch path's own cost is the
 floor's excess over the compiled loop at 2 robots (two entry-point calls a step,
