@@ -3,7 +3,7 @@
     python benchmarks/bench_controllers.py [--repeats 5] [--limit-s 3600] [--out FILE.json]
 
 Two measures, both medians over the same seeds, after one warm-up run
-(compilation or cache load excluded):
+(compilation or cache load excluded); within each repeat the controllers take turns:
 
 - ``full runs``: ``swarm.run`` of the canonical task (docs/models.md §0) up to
   ``--limit-s``; a run's rate is n_steps * n_robots / its CPU time
@@ -40,30 +40,40 @@ CONTROLLERS = ("random_walk", "concentration", "immune", "immune_amygdala",
 SEEDS = (11, 12, 13, 14, 15, 16, 17, 18, 19, 20)
 
 
-def measure(name: str, scenario: swarm.Scenario, repeats: int) -> dict:
-    swarm.run(scenario, name, seed=SEEDS[0])          # warm-up: load or compile
-    rates, steps = [], []
-    for r in range(repeats):
-        t0 = time.process_time()
-        res = swarm.run(scenario, name, seed=SEEDS[r % len(SEEDS)])
-        cpu = time.process_time() - t0
-        n = res.n_steps * scenario.robots.count
-        rates.append(n / cpu)
-        steps.append(n)
-    return {"median_robot_steps_per_cpu_s": statistics.median(rates),
-            "rates": rates, "robot_steps": steps}
+def full_run(name: str, scenario: swarm.Scenario, seed: int) -> tuple[float, int]:
+    """(robot-steps per CPU s, robot-steps) of one ``swarm.run``."""
+    t0 = time.process_time()
+    res = swarm.run(scenario, name, seed=seed)
+    n = res.n_steps * scenario.robots.count
+    return n / (time.process_time() - t0), n
 
 
-def measure_fixed(name: str, scenario: swarm.Scenario, repeats: int, n_steps: int) -> dict:
-    """Robot-steps per CPU s of ``n_steps`` steps of built worlds (no end test, no records)."""
+def fixed_steps(name: str, scenario: swarm.Scenario, seed: int, n_steps: int) -> float:
+    """Robot-steps per CPU s of ``n_steps`` steps of a built world (no end test, no records)."""
     ctrl, params = resolve(name)
-    rates = []
+    world = swarm.World(scenario, seed, senses_of(ctrl))
+    cpu, _, _ = step_world(world, ctrl, params, n_steps, warmup=10)
+    return n_steps * scenario.robots.count / cpu
+
+
+def measure(scenario: swarm.Scenario, repeats: int, n_steps: int) -> tuple[dict, dict]:
+    """Both measures of every controller, the controllers taking turns within each repeat
+    (so a change in the shared machine's speed falls on all of them alike)."""
+    for name in CONTROLLERS:
+        swarm.run(scenario, name, seed=SEEDS[0])          # warm-up: load or compile
+    full = {name: {"rates": [], "robot_steps": []} for name in CONTROLLERS}
+    fixed = {name: {"rates": [], "steps": n_steps} for name in CONTROLLERS}
     for r in range(repeats):
-        world = swarm.World(scenario, SEEDS[r % len(SEEDS)], senses_of(ctrl))
-        cpu, _, _ = step_world(world, ctrl, params, n_steps, warmup=10)
-        rates.append(n_steps * scenario.robots.count / cpu)
-    return {"median_robot_steps_per_cpu_s": statistics.median(rates), "rates": rates,
-            "steps": n_steps}
+        seed = SEEDS[r % len(SEEDS)]
+        for name in CONTROLLERS:
+            rate, n = full_run(name, scenario, seed)
+            full[name]["rates"].append(rate)
+            full[name]["robot_steps"].append(n)
+            fixed[name]["rates"].append(fixed_steps(name, scenario, seed, n_steps))
+    for table in (full, fixed):
+        for r in table.values():
+            r["median_robot_steps_per_cpu_s"] = statistics.median(r["rates"])
+    return full, fixed
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -76,9 +86,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--out", default=None, help="JSON file (default: print only)")
     args = ap.parse_args(argv)
     scenario = swarm.apply_overrides(swarm.canonical_scenario(), [f"time.limit_s={args.limit_s}"])
-    results = {name: measure(name, scenario, args.repeats) for name in CONTROLLERS}
-    fixed = {name: measure_fixed(name, scenario, args.repeats, args.steps)
-             for name in CONTROLLERS}
+    results, fixed = measure(scenario, args.repeats, args.steps)
     for table in (results, fixed):
         base = table["random_walk"]["median_robot_steps_per_cpu_s"]
         for r in table.values():
