@@ -3,7 +3,8 @@
     python benchmarks/bench_python.py --out benchmarks/bench_python.json
     python benchmarks/bench_python.py --quick                      # smoke, seconds
 
-random_walk's rules three ways, in one process, on the same worlds and seeds:
+random_walk's rules three ways, and two references, in one process, on the same worlds
+and seeds:
 
 - ``compiled``: the compiled ``random_walk`` in the compiled loop (``swarm.step``);
 - ``batch_numpy``: ``random_walk_numpy``, one NumPy ``decide_batch`` per step between
@@ -13,7 +14,11 @@ random_walk's rules three ways, in one process, on the same worlds and seeds:
   once per robot and step by the Python driver (``swarm.step.python_advance``);
 - ``batch_floor``: a batch controller of four column writes (every robot cruises):
   the cost of the batch path around the Python call, for comparison (other
-  dynamics than random_walk's, so no state comparison).
+  dynamics than random_walk's, so no state comparison);
+- ``batch_compiled_rows``: the compiled random_walk ``decide`` over every row in one
+  compiled call, through the batch path (``swarm.batch.as_batch``): the batch path's
+  cost with random_walk's own dynamics, so that the NumPy batch's excess over it is
+  what its ``decide_batch`` costs (its runs are the compiled ones too, checked).
 
 Beside them, the RL environments' steps per CPU second on the canonical scenario with a
 fixed action (``ForagingEnv``: one learning robot, random_walk driving the other through
@@ -50,7 +55,13 @@ import swarm  # noqa: E402
 from benchmarks.machine import machine  # noqa: E402
 from controllers import random_walk  # noqa: E402
 from controllers.random_walk_numpy import CONTROLLER as RW_NUMPY  # noqa: E402
-from swarm.batch import BatchController, BatchStepper, batch_advance, is_batch  # noqa: E402
+from swarm.batch import (  # noqa: E402
+    BatchController,
+    BatchStepper,
+    as_batch,
+    batch_advance,
+    is_batch,
+)
 from swarm.controller import (  # noqa: E402
     CMD_GRIP,
     CMD_HEADING,
@@ -105,7 +116,8 @@ class StraightBatch(BatchController):
 
 
 PATHS = {"compiled": random_walk.CONTROLLER, "batch_numpy": RW_NUMPY,
-         "per_robot_python": PerRobotRandomWalk(), "batch_floor": StraightBatch()}
+         "per_robot_python": PerRobotRandomWalk(), "batch_floor": StraightBatch(),
+         "batch_compiled_rows": as_batch(random_walk.CONTROLLER)}
 
 
 def scenario_for(n: int) -> swarm.Scenario:
@@ -173,10 +185,13 @@ def measure(n: int, repeats: int, scale: float) -> dict:
     out["batch_over_per_robot_by_repeat"] = [
         b / p for b, p in zip(rates["batch_numpy"], rates["per_robot_python"], strict=True)]
     # the batch path's final state against the compiled path's, same seed and steps
-    same = [bool(np.array_equal(b[0], c[0]) and np.array_equal(b[1], c[1])
-                 and np.array_equal(b[2], c[2]))
-            for b, c in zip(finals["batch_numpy"], finals["compiled"], strict=True)]
-    out["batch_equals_compiled"] = same
+    def same(path: str) -> list[bool]:
+        return [bool(np.array_equal(b[0], c[0]) and np.array_equal(b[1], c[1])
+                     and np.array_equal(b[2], c[2]))
+                for b, c in zip(finals[path], finals["compiled"], strict=True)]
+
+    out["batch_equals_compiled"] = same("batch_numpy")
+    out["compiled_rows_equal_compiled"] = same("batch_compiled_rows")
     med = {k: out[k]["median_robot_steps_per_cpu_s"] for k in PATHS}
     out["batch_over_per_robot"] = med["batch_numpy"] / med["per_robot_python"]
     out["batch_over_compiled"] = med["batch_numpy"] / med["compiled"]
@@ -250,12 +265,13 @@ def main(argv: list[str] | None = None) -> dict:
                     by_n[100]["batch_over_per_robot"] >= TARGETS["batch_over_per_robot_at_100"]},
     }
     print(f"{'robots':>7} {'compiled':>14} {'batch NumPy':>14} {'per-robot Py':>14} "
-          f"{'batch floor':>14}  batch/per-robot  batch/compiled  batch == compiled")
+          f"{'batch floor':>14} {'batch rows':>14}  batch/per-robot  batch/compiled  "
+          f"batch == compiled")
     for p in points:
         rates = [p[k]["median_robot_steps_per_cpu_s"] for k in PATHS]
         print(f"{p['robots']:>7} " + " ".join(f"{r / 1e6:>12.3f} M" for r in rates)
               + f"  {p['batch_over_per_robot']:>14.1f}x {p['batch_over_compiled']:>14.2f}x  "
-              f"{all(p['batch_equals_compiled'])}")
+              f"{all(p['batch_equals_compiled']) and all(p['compiled_rows_equal_compiled'])}")
     envs = report["environments"]
     if "skipped" in envs:
         print(f"environments: {envs['skipped']}")

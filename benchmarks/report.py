@@ -266,12 +266,15 @@ def render_python(bench: dict) -> str:
     m = bench["machine"]
     paths = (("compiled", "compiled random_walk"), ("batch_numpy", "NumPy batch random_walk_numpy"),
              ("per_robot_python", "per-robot Python random_walk"),
-             ("batch_floor", "batch floor (4 column writes)"))
+             ("batch_floor", "batch floor (4 column writes)"),
+             ("batch_compiled_rows", "batch path, compiled decide over the rows"))
+    paths = tuple(pk for pk in paths if pk[0] in bench["points"][0])   # older files lack one
     rows = "\n".join(
         f"| {p['robots']:,} | {p['pucks']:,} | "
         + " | ".join(f"{p[k]['median_robot_steps_per_cpu_s']:,.0f}" for k, _ in paths)
         + f" | {p['batch_over_per_robot']:.1f}x | {p['batch_over_compiled']:.2f}x | "
-        f"{all(p['batch_equals_compiled'])} |" for p in bench["points"])
+        f"{all(p['batch_equals_compiled']) and all(p.get('compiled_rows_equal_compiled', []))} |"
+        for p in bench["points"])
     by_n = {p["robots"]: p for p in bench["points"]}
     t, met = bench["targets"], bench["met"]
 
@@ -283,9 +286,36 @@ def render_python(bench: dict) -> str:
         return f"{v:.1f}" if v < 10 else f"{v:,.0f}"
 
     costs = "; ".join(
-        f"{p['robots']:,} robots: compiled {us(p, 'compiled')}, batch floor "
-        f"{us(p, 'batch_floor')}, NumPy batch {us(p, 'batch_numpy')}"
+        f"{p['robots']:,} robots: " + ", ".join(
+            f"{label} {us(p, k)}" for k, label in (
+                ("compiled", "compiled"), ("batch_compiled_rows", "batch path with the compiled "
+                 "decide"), ("batch_floor", "batch floor"), ("batch_numpy", "NumPy batch"))
+            if k in p)
         for p in bench["points"])
+    p100 = by_n[100]
+    if "batch_compiled_rows" in p100:
+        own = step_us(p100, "batch_compiled_rows") - step_us(p100, "compiled")
+        decide = step_us(p100, "batch_numpy") - step_us(p100, "batch_compiled_rows")
+        allowed = step_us(p100, "per_robot_python") / t["batch_over_per_robot_at_100"]
+        budget = allowed - step_us(p100, "batch_compiled_rows")
+        split = (
+            f"At 100 robots the batch path's own cost, the excess of the compiled decide run "
+            f"through it over the compiled loop (the same dynamics), is {own:.1f} us a step (two "
+            f"entry-point calls a step, `swarm/batch.py`; through numba's dispatcher each would "
+            f"cost tens of microseconds more, for resolving the types of the world's structs), "
+            f"and the NumPy batch's excess over that, its `decide_batch`, {decide:.1f} us: several "
+            f"dozen NumPy calls a step for random_walk's rules (more in steps where robots put "
+            f"down, turn or wander), each costing about the same whatever the number of robots. "
+            f"{t['batch_over_per_robot_at_100']:.0f}x the per-robot path would be a step of "
+            f"{allowed:.1f} us, which leaves {budget:.1f} us for `decide_batch` beside the rest "
+            f"of the path: {budget / decide:.0%} of what it costs. The floor's robots drive other "
+            f"paths than random_walk's (straight on), so its column differs by dynamics too.")
+    else:
+        split = (
+            "The batch path's own cost is the floor's excess over the compiled loop at 2 robots "
+            "(two entry-point calls a step, `swarm/batch.py`); the floor's robots drive other "
+            "paths than random_walk's, so at more robots the columns differ by dynamics too. "
+            "The rest of the NumPy batch's cost is `decide_batch`.")
     yes = {True: "yes", False: "**no**"}
 
     def spread(p: dict) -> str:   # the range of the repeats' own ratios, where recorded
@@ -307,15 +337,16 @@ def render_python(bench: dict) -> str:
 ## Python controllers (`bench_python.json`)
 
 `python benchmarks/bench_python.py --out benchmarks/bench_python.json`: random_walk's rules
-three ways in one process, on the same worlds, seeds and steps (canonical for 2 robots,
-constant density for 100 and 1,000), robot-steps per CPU second (median of
+three ways, and the batch path's floor and its cost with the compiled decide, in one
+process, on the same worlds, seeds and steps (canonical for 2 robots, constant density for
+100 and 1,000), robot-steps per CPU second (median of
 {bench['repeats']} repeats in which the paths take turns; load
 average {m['load_average_start'][0]:.2f} at the start, {m['load_average_end'][0]:.2f} at the
 end: on this shared VM compare the columns, measured side by side, more than the absolute
 numbers).
 
 | robots | pucks | {' | '.join(label for _, label in paths)} | batch / per-robot | batch / compiled | batch state == compiled |
-|---:|---:|---:|---:|---:|---:|---:|---:|---|
+|---:|---:|{'---:|' * len(paths)}---:|---:|---|
 {rows}
 
 | target | measured | met? |
@@ -324,15 +355,9 @@ numbers).
 | NumPy batch >= {t['batch_numpy_at_1000']:,.0f} robot-steps/s at 1,000 robots | {by_n[1000]['batch_numpy']['median_robot_steps_per_cpu_s']:,.0f} | {yes[met['batch_numpy_at_1000']]} |
 | NumPy batch >= {t['batch_over_per_robot_at_100']:.0f}x the per-robot Python path at 100 robots | {by_n[100]['batch_over_per_robot']:.1f}x{spread(by_n[100])} | {yes[met['batch_over_per_robot_at_100']]} |
 
-Where the time goes, CPU microseconds per step: {costs}. The batch path's own cost is the
-floor's excess over the compiled loop at 2 robots (two entry-point calls a step,
-`swarm/batch.py`; through numba's dispatcher each would cost tens of microseconds more, for
-resolving the types of the world's structs); the floor's robots drive other paths than
-random_walk's, so at more robots the columns differ by dynamics too. The rest of the NumPy
-batch's cost is `decide_batch`: several dozen NumPy calls a step for random_walk's rules
-(more in steps where robots put down, turn or wander), each costing about the same whatever
-the number of robots. So the batch path gains on the per-robot one as robots are added, and
-its cost per robot-step falls towards the compiled one's.
+Where the time goes, CPU microseconds per step: {costs}. {split} So the batch path gains
+on the per-robot one as robots are added, and its cost per robot-step falls towards the
+compiled one's.
 
 {env_text}
 """

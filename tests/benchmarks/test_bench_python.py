@@ -26,8 +26,10 @@ def test_every_path_runs_the_same_steps_at_every_robot_count(report):
             assert all(r > 0 for r in p[name]["rates"])
 
 
-def test_the_batch_path_ends_in_the_compiled_paths_state(report):
+def test_the_batch_paths_end_in_the_compiled_paths_state(report):
+    # the NumPy batch controller and the compiled decide run through the batch path
     assert all(all(p["batch_equals_compiled"]) for p in report["points"])
+    assert all(all(p["compiled_rows_equal_compiled"]) for p in report["points"])
 
 
 def test_ratios_and_targets_follow_from_the_rates(report):
