@@ -166,7 +166,7 @@ def measure(n: int, repeats: int, scale: float) -> dict:
     """Every path at ``n`` robots over the same steps of the same worlds: median
     robot-steps per CPU s, and whether the batch path's final state equals the compiled
     one's. The paths take turns within each repeat, so a change in the shared machine's
-    speed falls on all of them alike; each repeat's ratios are kept too."""
+    speed falls on all of them alike (each repeat's rates, in turn order, are kept)."""
     scenario = scenario_for(n)
     pucks = swarm.World(scenario, SEEDS[0], frozenset()).pucks.xy.shape[0]
     steps = max(20, int(STEPS[n] * scale))
@@ -179,12 +179,11 @@ def measure(n: int, repeats: int, scale: float) -> dict:
             cpu, memory = step_world(world, ctrl, steps, WARMUP)
             rates[name].append(steps * n / cpu)
             finals[name].append((world.robots.xy.copy(), world.pucks.xy.copy(), memory))
-    for name in PATHS:
-        out[name] = {"steps": steps, "rates": rates[name],
+    for name in PATHS:   # rates[k] of every path come from the same world, seed and steps
+        out[name] = {"rates": rates[name],
                      "median_robot_steps_per_cpu_s": statistics.median(rates[name])}
-    out["batch_over_per_robot_by_repeat"] = [
-        b / p for b, p in zip(rates["batch_numpy"], rates["per_robot_python"], strict=True)]
-    # the batch path's final state against the compiled path's, same seed and steps
+
+    # the batch paths' final states against the compiled path's, same seed and steps
     def same(path: str) -> list[bool]:
         return [bool(np.array_equal(b[0], c[0]) and np.array_equal(b[1], c[1])
                      and np.array_equal(b[2], c[2]))

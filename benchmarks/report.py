@@ -300,8 +300,8 @@ def render_python(bench: dict) -> str:
         budget = allowed - step_us(p100, "batch_compiled_rows")
         split = (
             f"At 100 robots the batch path's own cost, the excess of the compiled decide run "
-            f"through it over the compiled loop (the same dynamics), is {own:.1f} us a step (two "
-            f"entry-point calls a step, `swarm/batch.py`; through numba's dispatcher each would "
+            f"through it over the compiled loop (the same dynamics), is {own:.1f} us a step (its "
+            f"entry-point calls, `swarm/batch.py`; through numba's dispatcher each would "
             f"cost tens of microseconds more, for resolving the types of the world's structs), "
             f"and the NumPy batch's excess over that, its `decide_batch`, {decide:.1f} us: several "
             f"dozen NumPy calls a step for random_walk's rules (more in steps where robots put "
@@ -310,17 +310,25 @@ def render_python(bench: dict) -> str:
             f"{allowed:.1f} us, which leaves {budget:.1f} us for `decide_batch` beside the rest "
             f"of the path: {budget / decide:.0%} of what it costs. The floor's robots drive other "
             f"paths than random_walk's (straight on), so its column differs by dynamics too.")
-    else:
+    else:   # a file from before the compiled-rows path: the floor is the only reference
         split = (
-            "The batch path's own cost is the floor's excess over the compiled loop at 2 robots "
-            "(two entry-point calls a step, `swarm/batch.py`); the floor's robots drive other "
-            "paths than random_walk's, so at more robots the columns differ by dynamics too. "
-            "The rest of the NumPy batch's cost is `decide_batch`.")
+            "The batch path's own cost is the\nfloor's excess over the compiled loop at 2 robots "
+            "(two entry-point calls a step,\n`swarm/batch.py`; through numba's dispatcher each "
+            "would cost tens of microseconds more, for\nresolving the types of the world's "
+            "structs); the floor's robots drive other paths than\nrandom_walk's, so at more "
+            "robots the columns differ by dynamics too. The rest of the NumPy\nbatch's cost is "
+            "`decide_batch`: several dozen NumPy calls a step for random_walk's rules\n(more in "
+            "steps where robots put down, turn or wander), each costing about the same whatever"
+            "\nthe number of robots.")
+    references = ("three ways, and the batch path's floor and its cost with the compiled "
+                  "decide, in one\nprocess," if "batch_compiled_rows" in p100 else
+                  "three ways in one process,")
     yes = {True: "yes", False: "**no**"}
 
-    def spread(p: dict) -> str:   # the range of the repeats' own ratios, where recorded
-        r = p.get("batch_over_per_robot_by_repeat")
-        return f" (repeats {min(r):.1f}-{max(r):.1f}x)" if r else ""
+    def spread(p: dict) -> str:   # the range of the repeats' own ratios (paths took turns)
+        r = [b / q for b, q in zip(p["batch_numpy"]["rates"], p["per_robot_python"]["rates"],
+                                   strict=True)]
+        return f" (repeats {min(r):.1f}-{max(r):.1f}x)"
 
     envs = bench.get("environments", {"skipped": "not measured in this run"})
     if "skipped" in envs:
@@ -337,9 +345,8 @@ def render_python(bench: dict) -> str:
 ## Python controllers (`bench_python.json`)
 
 `python benchmarks/bench_python.py --out benchmarks/bench_python.json`: random_walk's rules
-three ways, and the batch path's floor and its cost with the compiled decide, in one
-process, on the same worlds, seeds and steps (canonical for 2 robots, constant density for
-100 and 1,000), robot-steps per CPU second (median of
+{references} on the same worlds, seeds and steps (canonical for 2 robots,
+constant density for 100 and 1,000), robot-steps per CPU second (median of
 {bench['repeats']} repeats in which the paths take turns; load
 average {m['load_average_start'][0]:.2f} at the start, {m['load_average_end'][0]:.2f} at the
 end: on this shared VM compare the columns, measured side by side, more than the absolute
@@ -355,9 +362,8 @@ numbers).
 | NumPy batch >= {t['batch_numpy_at_1000']:,.0f} robot-steps/s at 1,000 robots | {by_n[1000]['batch_numpy']['median_robot_steps_per_cpu_s']:,.0f} | {yes[met['batch_numpy_at_1000']]} |
 | NumPy batch >= {t['batch_over_per_robot_at_100']:.0f}x the per-robot Python path at 100 robots | {by_n[100]['batch_over_per_robot']:.1f}x{spread(by_n[100])} | {yes[met['batch_over_per_robot_at_100']]} |
 
-Where the time goes, CPU microseconds per step: {costs}. {split} So the batch path gains
-on the per-robot one as robots are added, and its cost per robot-step falls towards the
-compiled one's.
+Where the time goes, CPU microseconds per step: {costs}. {split} So the batch path gains on the per-robot one as robots are added, and
+its cost per robot-step falls towards the compiled one's.
 
 {env_text}
 """
