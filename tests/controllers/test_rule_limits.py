@@ -45,7 +45,10 @@ def test_relaxation_is_the_exact_solution_of_the_linear_law():
     g = amy.relax(0.2, 1.0, 2.0, 1.0, 0.5, row, 0)
     assert g == pytest.approx(2 / 3 + (0.2 - 2 / 3) * math.exp(-1.5), rel=1e-14)
     assert tuple(row) == (-1.5, math.exp(-1.5))                  # the factor kept
-    assert amy.relax(0.2, 1.0, 2.0, 1.0, 0.5, row, 0) == g      # and used again
+    assert amy.relax(0.2, 1.0, 2.0, 1.0, 0.5, row, 0) == g      # and used again:
+    row[1] = 0.5                      # a kept factor for the same exponent is not retaken
+    assert amy.relax(0.2, 1.0, 2.0, 1.0, 0.5, row, 0) == pytest.approx(2 / 3 + (0.2 - 2 / 3) * 0.5)
+    row[1] = math.exp(-1.5)
     # another exponent takes the exponential again (s = 0: decay alone, rate 1)
     assert amy.relax(0.5, 0.0, 2.0, 1.0, 0.5, row, 0) == 0.5 * math.exp(-0.5)
     assert amy.relax(0.4, 0.0, 2.0, 0.0, 10.0, row, 0) == 0.4    # no rise, no decay: held
