@@ -51,6 +51,7 @@ from swarm.kernels import rng
 from swarm.kernels.kinematics import wrap_angles
 
 _D2R = math.pi / 180.0
+_D2R_0D = np.array(_D2R)
 _MEM_NEXT = rw.MEM_NEXT_WANDER
 
 
@@ -111,7 +112,7 @@ class RandomWalkNumpy(BatchController):
         phase, target = m[mo.MEM_PHASE], m[mo.MEM_TARGET]
         dropping = drawn[put_down]
         if dropping.size:   # rule 3 (and Beckers' release): put down, back off, random turn
-            side = np.where(u[1][put_down] < 0.5, 1.0, -1.0)
+            side = np.where(u[1][put_down] < _HALF, 1.0, -1.0)
             turn = c.drop_lo + c.drop_span * u[0][put_down]
             phase[dropping] = mo.PHASE_BACKOFF
             m[mo.MEM_LEFT][dropping] = c.backoff_steps
@@ -122,14 +123,14 @@ class RandomWalkNumpy(BatchController):
             # away from the side with more bits set, else to a random side: left - right
             # is an integer, so half a unit towards the random side decides only the ties
             left_minus_right = _LEFT_MINUS_RIGHT @ o[OBS_IR:OBS_IR + 5, r]
-            sign = np.sign((u[3][k] < 0.5) - (left_minus_right + 0.5))
+            sign = np.sign((u[3][k] < _HALF) - (left_minus_right + _HALF))
             phase[r] = mo.PHASE_TURN
             target[r] = wrap_angles(theta[k] + sign * (c.avoid_lo + c.avoid_span * u[2][k]))
         k = ~(obstacle | put_down)
         r = drawn[k]
         if r.size:   # rule 4: a random heading change every few seconds
-            w = 2.0 * u[4][k] - 1.0
-            target[r] = wrap_angles(target[r] + w * c.wander_max * _D2R)
+            w = _TWO * u[4][k] - _ONE
+            target[r] = wrap_angles(target[r] + w * c.wander_max * _D2R_0D)
             m[_MEM_NEXT][r] = step + c.wander_steps
         return dropping
 
@@ -141,7 +142,7 @@ class RandomWalkNumpy(BatchController):
         backing = phase == _BACKOFF
         reversing = backing & (left > _ZERO)
         rev = reversing.nonzero()[0]
-        left[rev] -= 1.0
+        left -= reversing                              # one step less (True is 1.0)
         done = (backing ^ reversing).nonzero()[0]     # backed off: turn to the heading chosen
         if done.size:
             phase[done] = mo.PHASE_TURN
@@ -164,7 +165,7 @@ class RandomWalkNumpy(BatchController):
         if spin.size:
             mode[spin] = MODE_VELOCITY
             heading_or_v[spin] = 0.0
-            speed_or_omega[spin] = np.minimum(np.maximum(err[spin] / c.dt, -c.omega_max),
+            speed_or_omega[spin] = np.minimum(np.maximum(err[spin] / c.dt, c.omega_min),
                                               c.omega_max)
 
 
@@ -174,23 +175,27 @@ assert (CMD_V, CMD_OMEGA) == (CMD_HEADING, CMD_SPEED) == (1, 2)
 _ONES5 = np.ones(5)
 _LEFT_MINUS_RIGHT = np.array([1.0, 1.0, 0.0, -1.0, -1.0])   # S1, S2 left; S4, S5 right
 # constants as 0-d arrays: NumPy converts a Python float operand on every call
-_ZERO, _CRUISE, _BACKOFF, _TURN = (np.array(x) for x in (
-    0.0, mo.PHASE_CRUISE, mo.PHASE_BACKOFF, mo.PHASE_TURN))
+_ZERO, _HALF, _ONE, _TWO, _CRUISE, _BACKOFF, _TURN = (np.array(x) for x in (
+    0.0, 0.5, 1.0, 2.0, mo.PHASE_CRUISE, mo.PHASE_BACKOFF, mo.PHASE_TURN))
 
 
 class _Constants(NamedTuple):
-    dt: float
+    """The scalars of decide_batch: step counts as ints, the rest as 0-d float64 arrays
+    (the same values; NumPy converts a Python float operand on every call, ~0.3 us)."""
+
     wander_steps: int
     backoff_steps: int
-    wander_max: float
-    drop_lo: float
-    drop_span: float      # drop_hi - drop_lo, as random_walk computes it
-    avoid_lo: float
-    avoid_span: float
-    cruise_speed: float
-    reverse_v: float      # -backoff_speed
-    turn_tol: float
-    omega_max: float
+    dt: np.ndarray
+    wander_max: np.ndarray
+    drop_lo: np.ndarray
+    drop_span: np.ndarray      # drop_hi - drop_lo, as random_walk computes it
+    avoid_lo: np.ndarray
+    avoid_span: np.ndarray
+    cruise_speed: np.ndarray
+    reverse_v: np.ndarray      # -backoff_speed
+    turn_tol: np.ndarray
+    omega_max: np.ndarray
+    omega_min: np.ndarray      # -omega_max
 
 
 _CACHE: dict = {}
@@ -206,13 +211,15 @@ def _constants(params: np.ndarray, dt: float, omega_max: float) -> _Constants:
         drop_lo, drop_hi = p["drop_turn_min_deg"] * _D2R, p["drop_turn_max_deg"] * _D2R
         avoid_lo, avoid_hi = p["avoid_min_deg"] * _D2R, p["avoid_max_deg"] * _D2R
         c = _Constants(
-            dt=dt, wander_steps=max(1, round(p["wander_period_s"] / dt)),
+            wander_steps=max(1, round(p["wander_period_s"] / dt)),
             backoff_steps=max(0, round(p["backoff_s"] / dt)),
-            wander_max=p["wander_max_deg"],
-            drop_lo=drop_lo, drop_span=drop_hi - drop_lo,
-            avoid_lo=avoid_lo, avoid_span=avoid_hi - avoid_lo,
-            cruise_speed=p["cruise_speed"], reverse_v=-p["backoff_speed"],
-            turn_tol=p["turn_tol_deg"] * _D2R, omega_max=omega_max)
+            **{name: np.array(x) for name, x in (
+                ("dt", dt), ("wander_max", p["wander_max_deg"]),
+                ("drop_lo", drop_lo), ("drop_span", drop_hi - drop_lo),
+                ("avoid_lo", avoid_lo), ("avoid_span", avoid_hi - avoid_lo),
+                ("cruise_speed", p["cruise_speed"]), ("reverse_v", -p["backoff_speed"]),
+                ("turn_tol", p["turn_tol_deg"] * _D2R), ("omega_max", omega_max),
+                ("omega_min", -omega_max))})
         if len(_CACHE) > 32:
             _CACHE.clear()
         _CACHE[key] = c
