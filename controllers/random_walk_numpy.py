@@ -80,8 +80,10 @@ class RandomWalkNumpy(BatchController):
             target[first] = wrap_angles(theta[first])
             m[_MEM_NEXT][first] = step + c.wander_steps
         cruising = phase == _CRUISE
-        # any IR bit set: one product with a vector of ones (sums of 0/1 bits are exact)
-        obstacle = _ONES5 @ o[OBS_IR:OBS_IR + 5] > _ZERO
+        # per robot, the IR bits seen and the left bits minus the right ones (S1, S2 left;
+        # S4, S5 right), both in one product (sums of 0/1 bits are exact)
+        seen, left_minus_right = _IR_SUMS @ o[OBS_IR:OBS_IR + 5]
+        obstacle = seen > _ZERO
         # rule 3's trigger (mo.should_put_down): a grip event, or holding with a puck ahead
         # where the gripper obeys commands (the gripper mode is the world's, one for all);
         # the readings are counts >= 0, so a sum and a product are the "or" and the "and"
@@ -89,10 +91,29 @@ class RandomWalkNumpy(BatchController):
         if obs[0, OBS_GRIP_MODE] == 0.0:
             trigger = trigger + o[OBS_HOLDING] * o[OBS_PUCK_AHEAD]
         put_down = trigger > _ZERO
-        # rule 3 first, then rule 1 or rule 4 while cruising: the robots that draw now
-        drawn = ((obstacle | (m[_MEM_NEXT] <= step)) & cruising | put_down).nonzero()[0]
-        dropping = self._rules(m, o, c, seed, step, drawn, put_down[drawn],
-                               obstacle[drawn]) if drawn.size else drawn
+        # random_walk's priority: put down (any phase) > turn away > wander (cruising);
+        # each rule's robots as indices, with the draws it takes (a > b is a and not b)
+        dropping = put_down.nonzero()[0]
+        if dropping.size:   # rule 3 (and Beckers' release): put down, back off, random turn
+            u = rng.uniform_array(seed, rw.STREAM, dropping[:, None], step, _DROP_DRAWS).T
+            side = np.where(u[1] < _HALF, 1.0, -1.0)
+            turn = c.drop_lo + c.drop_span * u[0]
+            phase[dropping] = mo.PHASE_BACKOFF
+            m[mo.MEM_LEFT][dropping] = c.backoff_steps
+            m[mo.MEM_AFTER][dropping] = wrap_angles(theta[dropping] + side * turn)
+        r = ((obstacle & cruising) > put_down).nonzero()[0]
+        if r.size:   # rule 1: turn away by a random angle (mo.turn_away_target)
+            u = rng.uniform_array(seed, rw.STREAM, r[:, None], step, _AVOID_DRAWS).T
+            # away from the side with more bits set, else to a random side: left - right
+            # is an integer, so half a unit towards the random side decides only the ties
+            sign = np.sign((u[1] < _HALF) - (left_minus_right[r] + _HALF))
+            phase[r] = mo.PHASE_TURN
+            target[r] = wrap_angles(theta[r] + sign * (c.avoid_lo + c.avoid_span * u[0]))
+        r = (((m[_MEM_NEXT] <= step) & cruising) > (obstacle | put_down)).nonzero()[0]
+        if r.size:   # rule 4: a random heading change every few seconds
+            w = _TWO * rng.uniform_array(seed, rw.STREAM, r, step, _WANDER_DRAW) - _ONE
+            target[r] = wrap_angles(target[r] + w * c.wander_max * _D2R_0D)
+            m[_MEM_NEXT][r] = step + c.wander_steps
         # rule 2: ready to scoop while cruising with an empty gripper (rule 3's robots now
         # back off, so they keep; then they drop): True and False are GRIP_PICK, GRIP_KEEP
         grip = cmd[CMD_GRIP]
@@ -100,39 +121,6 @@ class RandomWalkNumpy(BatchController):
         if dropping.size:
             grip[dropping] = GRIP_DROP
         self._act(m, theta, c, cmd)
-
-    @staticmethod
-    def _rules(m: np.ndarray, o: np.ndarray, c: Any, seed: int, step: int,
-               drawn: np.ndarray, put_down: np.ndarray, obstacle: np.ndarray) -> np.ndarray:
-        """Rules 3, 1 and 4 for the robots ``drawn`` (those that draw random numbers now),
-        in random_walk's priority: put down > turn away > wander; ``m`` and ``o`` are
-        the memory and observations transposed. Returns the robots that put down."""
-        u = rng.uniform_array(seed, rw.STREAM, drawn[:, None], step, _DRAWS).T  # u[k]: draw k
-        theta = o[OBS_THETA][drawn]
-        phase, target = m[mo.MEM_PHASE], m[mo.MEM_TARGET]
-        dropping = drawn[put_down]
-        if dropping.size:   # rule 3 (and Beckers' release): put down, back off, random turn
-            side = np.where(u[1][put_down] < _HALF, 1.0, -1.0)
-            turn = c.drop_lo + c.drop_span * u[0][put_down]
-            phase[dropping] = mo.PHASE_BACKOFF
-            m[mo.MEM_LEFT][dropping] = c.backoff_steps
-            m[mo.MEM_AFTER][dropping] = wrap_angles(theta[put_down] + side * turn)
-        k = obstacle > put_down
-        r = drawn[k]
-        if r.size:   # rule 1: turn away by a random angle (mo.turn_away_target)
-            # away from the side with more bits set, else to a random side: left - right
-            # is an integer, so half a unit towards the random side decides only the ties
-            left_minus_right = _LEFT_MINUS_RIGHT @ o[OBS_IR:OBS_IR + 5, r]
-            sign = np.sign((u[3][k] < _HALF) - (left_minus_right + _HALF))
-            phase[r] = mo.PHASE_TURN
-            target[r] = wrap_angles(theta[k] + sign * (c.avoid_lo + c.avoid_span * u[2][k]))
-        k = ~(obstacle | put_down)
-        r = drawn[k]
-        if r.size:   # rule 4: a random heading change every few seconds
-            w = _TWO * u[4][k] - _ONE
-            target[r] = wrap_angles(target[r] + w * c.wander_max * _D2R_0D)
-            m[_MEM_NEXT][r] = step + c.wander_steps
-        return dropping
 
     @staticmethod
     def _act(m: np.ndarray, theta: np.ndarray, c: Any, cmd: np.ndarray) -> None:
@@ -169,11 +157,12 @@ class RandomWalkNumpy(BatchController):
                                               c.omega_max)
 
 
-_DRAWS = np.arange(5)[None, :]   # random_walk's draws 0-4 at one step
+# random_walk's draws at one step: 0-1 rule 3's, 2-3 rule 1's, 4 rule 4's
+_DROP_DRAWS, _AVOID_DRAWS, _WANDER_DRAW = np.array([[0, 1]]), np.array([[2, 3]]), np.array(4)
 assert (GRIP_KEEP, GRIP_PICK) == (0.0, 1.0)   # rule 2's grip written as a boolean
 assert (CMD_V, CMD_OMEGA) == (CMD_HEADING, CMD_SPEED) == (1, 2)
-_ONES5 = np.ones(5)
-_LEFT_MINUS_RIGHT = np.array([1.0, 1.0, 0.0, -1.0, -1.0])   # S1, S2 left; S4, S5 right
+_IR_SUMS = np.array([[1.0, 1.0, 1.0, 1.0, 1.0],     # bits seen
+                     [1.0, 1.0, 0.0, -1.0, -1.0]])  # S1, S2 left; S4, S5 right
 # constants as 0-d arrays: NumPy converts a Python float operand on every call
 _ZERO, _HALF, _ONE, _TWO, _CRUISE, _BACKOFF, _TURN = (np.array(x) for x in (
     0.0, 0.5, 1.0, 2.0, mo.PHASE_CRUISE, mo.PHASE_BACKOFF, mo.PHASE_TURN))

@@ -94,6 +94,13 @@ def _uniform_outer(seed, stream, robot, step, draw, out):
 
 
 @njit(cache=True, _nrt=False)
+def _uniform_robots(seed, stream, robot, step, draw, out):
+    """out[i] = uniform(seed, stream, robot[i], step, draw)."""
+    for i in range(robot.size):
+        out[i] = uniform(seed, stream, robot[i], step, draw)
+
+
+@njit(cache=True, _nrt=False)
 def _uniform_pairs(seed, stream, robot, step, draw, out):
     """out[i] = uniform(seed, stream, robot[i], step, draw[i])."""
     for i in range(robot.size):
@@ -105,10 +112,14 @@ def uniform_array(seed: int, stream: int, robot: np.ndarray | int, step: int,
     """``uniform`` over arrays: the draw of every robot index in ``robot`` (any shape,
     integers >= -1) at one step, broadcast against ``draw``: the compiled ``uniform`` of
     each element, in one compiled loop (about a microsecond for a step's draws). The
-    common shapes, one draw per robot or robots (k, 1) against draws (1, m), skip
-    ``np.broadcast_arrays``, which costs more than the draws."""
+    common shapes, robots (k,) with one draw or robots (k, 1) against draws (1, m),
+    skip ``np.broadcast_arrays``, which costs more than the draws."""
     robot, draw = _int64_array(robot), _int64_array(draw)
     seed, stream, step = int(seed), int(stream), int(step)
+    if draw.ndim == 0 and robot.ndim == 1:   # one draw of each robot: no reshapes
+        out = np.empty(robot.shape[0])
+        _uniform_robots(seed, stream, robot, step, int(draw), out)
+        return out
     if draw.ndim == 0:
         out = np.empty(robot.shape)
         _uniform_outer(seed, stream, robot.reshape(-1), step, draw.reshape(1),
