@@ -27,7 +27,6 @@ import numpy as np
 from numba import njit, types
 
 from swarm.controller import (
-    DECIDE_SIG,
     OPTIONAL_SENSES,
     BatchController,
     is_batch,
@@ -38,7 +37,6 @@ from swarm.step import (
     FAULT_RAISED,
     STATUS_FAULT,
     STATUS_OK,
-    BoundDecide,
     build_robot_grid,
     check_command,
     entry_point,
@@ -170,29 +168,30 @@ def batch_advance(ctrl: Any, stepper: BatchStepper, step0: int, n_steps: int, me
 
 # ---- any controller as a batch controller ----------------------------------------------
 
-ROWS_SIG = types.void(types.FunctionType(DECIDE_SIG), types.float64[:, ::1],
-                      types.float64[:, ::1], types.float64[::1], types.int64, types.int64,
-                      types.float64[:, ::1], types.int64)
+ROWS_SIG = types.void(types.float64[:, ::1], types.float64[:, ::1], types.float64[::1],
+                      types.int64, types.int64, types.float64[:, ::1], types.int64)
+
+_ROWS: dict = {}
 
 
-def _decide_rows_py(decide, obs, memory, params, seed, step, out, skip):  # noqa: ANN001
-    """A compiled ``decide`` for every robot in index order but ``skip`` (-1: none)."""
-    for i in range(obs.shape[0]):
-        if i != skip:
-            decide(obs[i], memory[i], params, seed, i, step, out[i])
+def rows_loop(decide: Any) -> Any:
+    """The compiled loop ``rows(obs, memory, params, seed, step, out, skip)`` that calls the
+    compiled ``decide`` for every robot in index order but ``skip`` (-1: none): the entry
+    point of its ``ROWS_SIG`` overload, compiled once per ``decide`` and process (about
+    0.2 s). ``decide`` is a constant of the loop, called directly: passed as an argument
+    (a first-class function), numba's unboxing of it costs about 3 us a call, more than
+    the decisions of 100 robots. Not cached on disk: the key of a closure's cache entry
+    holds its captured dispatcher, which differs in every process."""
+    hit = _ROWS.get(decide)
+    if hit is None:
+        def rows(obs, memory, params, seed, step, out, skip):  # noqa: ANN001, ANN202
+            for i in range(obs.shape[0]):
+                if i != skip:
+                    decide(obs[i], memory[i], params, seed, i, step, out[i])
 
-
-_rows: list = []
-
-
-def decide_rows(decide: BoundDecide, *args: Any) -> None:
-    """``_decide_rows_py`` compiled for ``ROWS_SIG`` on first use (not at import: loading
-    it from the cache would add to every ``import swarm``), called through its entry point
-    with ``decide`` bound (``swarm.step.BoundDecide``), so no call looks anything up."""
-    if not _rows:
-        rows = njit(ROWS_SIG, cache=True, _nrt=False)(_decide_rows_py)
-        _rows.append(rows.overloads[ROWS_SIG.args].entry_point)
-    _rows[0](decide, *args)
+        loop = njit(ROWS_SIG, _nrt=False)(rows)
+        hit = _ROWS[decide] = (loop, loop.overloads[ROWS_SIG.args].entry_point)
+    return hit[1]
 
 
 class RowsAsBatch(BatchController):
@@ -207,9 +206,7 @@ class RowsAsBatch(BatchController):
         self.description = ctrl.description
         self.Params = ctrl.Params
         self.senses = getattr(ctrl, "senses", OPTIONAL_SENSES)
-        # a compiled decide passed as its two machine addresses, looked up once: passed
-        # the dispatcher, numba looks them up at every call (~40 us, 2 robots or 100)
-        self._bound = BoundDecide(ctrl.decide) if getattr(ctrl, "compiled", False) else None
+        self._rows = rows_loop(ctrl.decide) if getattr(ctrl, "compiled", False) else None
 
     def init_memory(self, params: Any, n_robots: int) -> np.ndarray:
         return self.ctrl.init_memory(params, n_robots)
@@ -219,8 +216,8 @@ class RowsAsBatch(BatchController):
 
     def decide_batch(self, obs: np.ndarray, memory: np.ndarray, params: np.ndarray,
                      seed: int, step: int, out: np.ndarray) -> None:
-        if self._bound is not None:
-            decide_rows(self._bound, obs, memory, params, seed, step, out, self.skip)
+        if self._rows is not None:
+            self._rows(obs, memory, params, seed, step, out, self.skip)
             return
         for i in range(obs.shape[0]):
             if i != self.skip:
