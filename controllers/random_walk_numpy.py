@@ -93,6 +93,8 @@ class RandomWalkNumpy(BatchController):
         put_down = trigger > _ZERO
         # random_walk's priority: put down (any phase) > turn away > wander (cruising);
         # each rule's robots as indices, with the draws it takes (a > b is a and not b)
+        free = cruising > put_down                      # cruising, not putting down
+        on = free > obstacle                            # cruising after rules 3 and 1
         dropping = put_down.nonzero()[0]
         if dropping.size:   # rule 3 (and Beckers' release): put down, back off, random turn
             u = rng.uniform_array(seed, rw.STREAM, dropping[:, None], step, _DROP_DRAWS).T
@@ -101,7 +103,7 @@ class RandomWalkNumpy(BatchController):
             phase[dropping] = mo.PHASE_BACKOFF
             m[mo.MEM_LEFT][dropping] = c.backoff_steps
             m[mo.MEM_AFTER][dropping] = wrap_angles(theta[dropping] + side * turn)
-        r = ((obstacle & cruising) > put_down).nonzero()[0]
+        r = (obstacle & free).nonzero()[0]
         if r.size:   # rule 1: turn away by a random angle (mo.turn_away_target)
             u = rng.uniform_array(seed, rw.STREAM, r[:, None], step, _AVOID_DRAWS).T
             # away from the side with more bits set, else to a random side: left - right
@@ -109,15 +111,16 @@ class RandomWalkNumpy(BatchController):
             sign = np.sign((u[1] < _HALF) - (left_minus_right[r] + _HALF))
             phase[r] = mo.PHASE_TURN
             target[r] = wrap_angles(theta[r] + sign * (c.avoid_lo + c.avoid_span * u[0]))
-        r = (((m[_MEM_NEXT] <= step) & cruising) > (obstacle | put_down)).nonzero()[0]
+        r = ((m[_MEM_NEXT] <= step) & on).nonzero()[0]
         if r.size:   # rule 4: a random heading change every few seconds
             w = _TWO * rng.uniform_array(seed, rw.STREAM, r, step, _WANDER_DRAW) - _ONE
             target[r] = wrap_angles(target[r] + w * c.wander_max * _D2R_0D)
             m[_MEM_NEXT][r] = step + c.wander_steps
         # rule 2: ready to scoop while cruising with an empty gripper (rule 3's robots now
-        # back off, so they keep; then they drop): True and False are GRIP_PICK, GRIP_KEEP
+        # back off, so they keep; then they drop): "on and 1 > holding" for a count, and
+        # True and False are GRIP_PICK, GRIP_KEEP
         grip = cmd[CMD_GRIP]
-        grip[:] = (phase == _CRUISE) & (o[OBS_HOLDING] == _ZERO)
+        grip[:] = on > o[OBS_HOLDING]
         if dropping.size:
             grip[dropping] = GRIP_DROP
         self._act(m, theta, c, cmd)
