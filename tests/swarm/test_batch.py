@@ -182,3 +182,27 @@ def test_as_batch_runs_a_per_robot_controller_over_every_row_but_the_skipped_one
         assert np.isnan(out[2]).all() and np.isnan(mem[2, 2])   # its memory untouched
         assert np.array_equal(mem, memory, equal_nan=True)
     assert as_batch(RW_NUMPY) is RW_NUMPY
+
+
+def test_as_batch_of_a_compiled_controller_raises_what_its_decide_raises():
+    from numba import njit
+
+    from swarm.batch import as_batch
+    from swarm.controller import CMD_SIZE, DECIDE_SIG, OBS_SIZE, Controller
+
+    @njit(DECIDE_SIG)
+    def decide(obs, memory, params, seed, robot, step, out):  # noqa: ANN001
+        out[0] = robot
+        if robot == 2:
+            raise ValueError("robot 2 refuses")
+
+    ctrl = Controller(name="refuses", description="", Params=random_walk.Params,
+                      init_memory=random_walk.init_memory, decide=decide)
+    assert ctrl.compiled   # so its rows run in one compiled loop
+    obs, memory, p = np.zeros((4, OBS_SIZE)), np.zeros((4, 5)), np.zeros(10)
+    out = np.zeros((4, CMD_SIZE))
+    with pytest.raises(ValueError, match="robot 2 refuses"):
+        as_batch(ctrl).decide_batch(obs, memory, p, 1, 0, out)
+    assert out[:, 0].tolist() == [0.0, 1.0, 2.0, 0.0]   # stopped at robot 2
+    as_batch(ctrl, skip=2).decide_batch(obs, memory, p, 1, 0, out)
+    assert out[:, 0].tolist() == [0.0, 1.0, 2.0, 3.0]
