@@ -7,7 +7,14 @@ from typing import Any
 import numpy as np
 
 from swarm.controller import OPTIONAL_SENSES
-from swarm.envs.sim import ACTION_MODES, ForagingSim, Rewards, action_bounds, observation_bounds
+from swarm.envs.sim import (
+    ACTION_MODES,
+    ActionDecoder,
+    ForagingSim,
+    Rewards,
+    action_bounds,
+    observation_bounds,
+)
 from swarm.run import SEED_LIMIT
 from swarm.scenario import Scenario
 
@@ -41,6 +48,7 @@ class Episodes:
         self.render_mode = render_mode
         self.seeds: np.random.Generator | None = None
         self.sim = ForagingSim(self.scenario, 0, OPTIONAL_SENSES)   # sizes and bounds
+        self.decode = ActionDecoder(action_mode, self.sim.world.wp)   # actions -> commands
         self.seed = 0
         self.renderer: Any = None
 

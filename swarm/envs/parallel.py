@@ -9,7 +9,6 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from swarm.envs._episode import RENDER_MODES, Episodes
-from swarm.envs.sim import actions_to_commands
 from swarm.scenario import Scenario
 
 
@@ -85,8 +84,12 @@ class ForagingParallelEnv(ParallelEnv):
             raise ValueError(f"actions: {', '.join(unknown)} is not a live agent")
         ep = self.episodes
         sim = ep.sim
-        rows = np.stack([np.asarray(actions[a], dtype=np.float64) for a in self.agents])
-        actions_to_commands(ep.action_mode, rows, sim.world.wp, sim.cmd)
+        try:
+            rows = np.array([actions[a] for a in self.agents], dtype=np.float64)
+        except (TypeError, ValueError) as exc:   # ragged, or not numbers
+            raise ValueError(f"actions: each a row of {ep.decode.width} numbers "
+                             f"({ep.action_mode} mode): {exc}") from exc
+        ep.decode(rows, sim.cmd)
         ep.rewards.before(sim)
         sim.step()
         reward = ep.rewards.after(sim)

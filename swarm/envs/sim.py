@@ -116,29 +116,46 @@ def action_bounds(mode: str, wp: Any) -> tuple[np.ndarray, np.ndarray]:
     raise ValueError(f"action_mode: {mode!r} is not one of {', '.join(ACTION_MODES)}")
 
 
-def actions_to_commands(mode: str, actions: np.ndarray, wp: Any, out: np.ndarray) -> None:
-    """Write the engine's command rows ``out (n, CMD_SIZE)`` for action rows ``actions``
-    (clipped into the action space; the grip rounded to the nearest command; in "command"
-    mode the mode rounded to 0 or 1, then each slot clipped to that mode's limits)."""
-    lo, hi = action_bounds(mode, wp)
-    a = np.clip(np.asarray(actions, dtype=np.float64), lo, hi)
-    if not np.isfinite(a).all():
-        robot = int(np.argwhere(~np.isfinite(a))[0, 0])
-        raise ValueError(f"action of robot {robot} is not finite: {a[robot].tolist()}")
-    out[:, CMD_GRIP] = np.rint(a[:, -1])
-    if mode == "velocity":
-        out[:, CMD_MODE] = MODE_VELOCITY
-        out[:, CMD_V] = a[:, 0]
-        out[:, CMD_OMEGA] = a[:, 1]
-    elif mode == "heading":
-        out[:, CMD_MODE] = MODE_HEADING
-        out[:, CMD_HEADING] = a[:, 0]
-        out[:, CMD_SPEED] = a[:, 1]
-    else:
-        velocity = np.rint(a[:, 0]) == MODE_VELOCITY
-        out[:, CMD_MODE] = np.where(velocity, MODE_VELOCITY, MODE_HEADING)
-        out[:, 1] = np.where(velocity, np.clip(a[:, 1], -wp.v_max, wp.v_max), a[:, 1])
-        out[:, 2] = np.where(velocity, a[:, 2], np.clip(a[:, 2], 0.0, wp.v_max))
+class ActionDecoder:
+    """Action rows of one action mode (``ACTION_MODES``) as the engine's command rows:
+    clipped into the action box (its bounds computed once), the grip rounded to the
+    nearest command, in "command" mode the mode rounded to 0 or 1 and each slot then
+    clipped to that mode's limits. A non-finite action, or a row of another length, is
+    refused with the robot named."""
+
+    def __init__(self, mode: str, wp: Any) -> None:
+        self.mode = mode
+        self.low, self.high = action_bounds(mode, wp)
+        self.width = self.low.shape[0]
+        self.v_max = float(wp.v_max)
+
+    def __call__(self, actions: np.ndarray, out: np.ndarray, first_robot: int = 0) -> None:
+        """Write ``out (n, CMD_SIZE)`` for ``actions (n, width)``, whose row 0 is robot
+        ``first_robot``'s (the name an error gives)."""
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (out.shape[0], self.width):
+            raise ValueError(f"actions: shape {a.shape}, expected ({out.shape[0]}, {self.width})"
+                             f": {self.width} numbers a robot in {self.mode} mode")
+        finite = np.isfinite(a)
+        if not finite.all():
+            robot = first_robot + int(np.argwhere(~finite)[0, 0])
+            raise ValueError(f"action of robot {robot} is not finite: "
+                             f"{a[robot - first_robot].tolist()}")
+        a = np.minimum(np.maximum(a, self.low), self.high)   # np.clip, without its wrapper
+        out[:, CMD_GRIP] = np.rint(a[:, -1])
+        if self.mode == "velocity":
+            out[:, CMD_MODE] = MODE_VELOCITY
+            out[:, CMD_V] = a[:, 0]
+            out[:, CMD_OMEGA] = a[:, 1]
+        elif self.mode == "heading":
+            out[:, CMD_MODE] = MODE_HEADING
+            out[:, CMD_HEADING] = a[:, 0]
+            out[:, CMD_SPEED] = a[:, 1]
+        else:
+            velocity = np.rint(a[:, 0]) == MODE_VELOCITY
+            out[:, CMD_MODE] = np.where(velocity, MODE_VELOCITY, MODE_HEADING)
+            out[:, 1] = np.where(velocity, np.clip(a[:, 1], -self.v_max, self.v_max), a[:, 1])
+            out[:, 2] = np.where(velocity, a[:, 2], np.clip(a[:, 2], 0.0, self.v_max))
 
 
 class ForagingSim:

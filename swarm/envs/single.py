@@ -11,7 +11,6 @@ from gymnasium import spaces
 from swarm.batch import as_batch
 from swarm.controller import params_to_array
 from swarm.envs._episode import RENDER_MODES, Episodes
-from swarm.envs.sim import actions_to_commands
 from swarm.run import ControllerError, resolve_controller, resolve_params
 from swarm.scenario import Scenario
 
@@ -74,8 +73,8 @@ class ForagingEnv(gym.Env):
             raise ControllerError(f"controller {self.others.name!r}, step {sim.step_count}: "
                                   f"raised {type(exc).__name__}: {exc}") from exc
         cmd[self.robot] = mine
-        actions_to_commands(ep.action_mode, np.asarray(action, dtype=np.float64)[None, :],
-                            sim.world.wp, cmd[self.robot:self.robot + 1])
+        ep.decode(np.asarray(action, dtype=np.float64)[None], cmd[self.robot:self.robot + 1],
+                  self.robot)
         ep.rewards.before(sim)
         sim.step()
         reward = float(ep.rewards.after(sim)[self.robot])

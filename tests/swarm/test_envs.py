@@ -266,6 +266,19 @@ def test_bad_options_and_actions_are_refused_by_name():
     with pytest.raises(ValueError, match="robot 1 is not finite"):
         env.step({a: np.array([0.0, np.nan if a == "robot_1" else 0.0, 0.0])
                   for a in env.agents})
+    with pytest.raises(ValueError, match="robot 2 is not finite"):   # not clipped to the box
+        env.step({a: np.array([0.0, np.inf if a == "robot_2" else 0.0, 0.0])
+                  for a in env.agents})
+    with pytest.raises(ValueError, match=r"shape \(3, 2\), expected \(3, 3\)"):
+        env.step({a: np.zeros(2) for a in env.agents})
+    with pytest.raises(ValueError, match="each a row of 3 numbers"):
+        env.step({a: np.zeros(2 + (a == "robot_0")) for a in env.agents})
+    single = ForagingEnv(SMALL, robot=1)
+    single.reset(seed=1)
+    with pytest.raises(ValueError, match="robot 1 is not finite"):
+        single.step(np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError, match=r"shape \(1,\), expected \(1, 3\)"):
+        single.step(0.5)
 
 
 def test_gymnasium_make_builds_the_single_agent_env():
