@@ -150,8 +150,6 @@ def batch_advance(ctrl: Any, stepper: BatchStepper, step0: int, n_steps: int, me
     for s in range(n_steps):
         step = step0 + s
         if step % per == 0:
-            status[4] = -1
-            status[5] = step
             try:
                 decide(obs, memory, cparams, seed, step // per, cmd)
             except Exception as exc:  # noqa: BLE001 - reported as a fault with its step
