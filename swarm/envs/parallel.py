@@ -84,12 +84,7 @@ class ForagingParallelEnv(ParallelEnv):
             raise ValueError(f"actions: {', '.join(unknown)} is not a live agent")
         ep = self.episodes
         sim = ep.sim
-        try:
-            rows = np.array([actions[a] for a in self.agents], dtype=np.float64)
-        except (TypeError, ValueError) as exc:   # ragged, or not numbers
-            raise ValueError(f"actions: each a row of {ep.decode.width} numbers "
-                             f"({ep.action_mode} mode): {exc}") from exc
-        ep.decode(rows, sim.cmd)
+        ep.decode([actions[a] for a in self.agents], sim.cmd)
         ep.rewards.before(sim)
         sim.step()
         reward = ep.rewards.after(sim)

@@ -129,10 +129,15 @@ class ActionDecoder:
         self.width = self.low.shape[0]
         self.v_max = float(wp.v_max)
 
-    def __call__(self, actions: np.ndarray, out: np.ndarray, first_robot: int = 0) -> None:
-        """Write ``out (n, CMD_SIZE)`` for ``actions (n, width)``, whose row 0 is robot
-        ``first_robot``'s (the name an error gives)."""
-        a = np.asarray(actions, dtype=np.float64)
+    def __call__(self, actions: Any, out: np.ndarray, first_robot: int = 0) -> None:
+        """Write ``out (n, CMD_SIZE)`` for ``actions``, n rows of ``width`` numbers (an
+        array, or a list of one row per robot), whose row 0 is robot ``first_robot``'s
+        (the name an error gives)."""
+        try:
+            a = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError) as exc:   # ragged, or not numbers
+            raise ValueError(f"actions: {self.width} numbers a robot in {self.mode} mode: "
+                             f"{exc}") from exc
         if a.shape != (out.shape[0], self.width):
             raise ValueError(f"actions: shape {a.shape}, expected ({out.shape[0]}, {self.width})"
                              f": {self.width} numbers a robot in {self.mode} mode")

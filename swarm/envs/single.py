@@ -73,8 +73,7 @@ class ForagingEnv(gym.Env):
             raise ControllerError(f"controller {self.others.name!r}, step {sim.step_count}: "
                                   f"raised {type(exc).__name__}: {exc}") from exc
         cmd[self.robot] = mine
-        ep.decode(np.asarray(action, dtype=np.float64)[None], cmd[self.robot:self.robot + 1],
-                  self.robot)
+        ep.decode([action], cmd[self.robot:self.robot + 1], self.robot)
         ep.rewards.before(sim)
         sim.step()
         reward = float(ep.rewards.after(sim)[self.robot])

@@ -271,7 +271,7 @@ def test_bad_options_and_actions_are_refused_by_name():
                   for a in env.agents})
     with pytest.raises(ValueError, match=r"shape \(3, 2\), expected \(3, 3\)"):
         env.step({a: np.zeros(2) for a in env.agents})
-    with pytest.raises(ValueError, match="each a row of 3 numbers"):
+    with pytest.raises(ValueError, match="3 numbers a robot in velocity mode"):
         env.step({a: np.zeros(2 + (a == "robot_0")) for a in env.agents})
     single = ForagingEnv(SMALL, robot=1)
     single.reset(seed=1)
@@ -279,6 +279,8 @@ def test_bad_options_and_actions_are_refused_by_name():
         single.step(np.array([np.nan, 0.0, 0.0]))
     with pytest.raises(ValueError, match=r"shape \(1,\), expected \(1, 3\)"):
         single.step(0.5)
+    with pytest.raises(ValueError, match="3 numbers a robot in velocity mode"):
+        single.step(["fast", 0.0, 1.0])
 
 
 def test_gymnasium_make_builds_the_single_agent_env():
