@@ -51,7 +51,6 @@ from swarm.kernels import rng
 from swarm.kernels.kinematics import wrap_angles
 
 _D2R = math.pi / 180.0
-_D2R_0D = np.array(_D2R)
 _MEM_NEXT = rw.MEM_NEXT_WANDER
 
 
@@ -114,7 +113,7 @@ class RandomWalkNumpy(BatchController):
         r = ((m[_MEM_NEXT] <= step) & on).nonzero()[0]
         if r.size:   # rule 4: a random heading change every few seconds
             w = _TWO * rng.uniform_array(seed, rw.STREAM, r, step, _WANDER_DRAW) - _ONE
-            target[r] = wrap_angles(target[r] + w * c.wander_max * _D2R_0D)
+            target[r] = wrap_angles(target[r] + w * c.wander_max * _D2R_ARRAY)
             m[_MEM_NEXT][r] = step + c.wander_steps
         # rule 2: ready to scoop while cruising with an empty gripper (rule 3's robots now
         # back off, so they keep; then they drop): "on and 1 > holding" for a count, and
@@ -167,8 +166,8 @@ assert (CMD_V, CMD_OMEGA) == (CMD_HEADING, CMD_SPEED) == (1, 2)
 _IR_SUMS = np.array([[1.0, 1.0, 1.0, 1.0, 1.0],     # bits seen
                      [1.0, 1.0, 0.0, -1.0, -1.0]])  # S1, S2 left; S4, S5 right
 # constants as 0-d arrays: NumPy converts a Python float operand on every call
-_ZERO, _HALF, _ONE, _TWO, _CRUISE, _BACKOFF, _TURN = (np.array(x) for x in (
-    0.0, 0.5, 1.0, 2.0, mo.PHASE_CRUISE, mo.PHASE_BACKOFF, mo.PHASE_TURN))
+_ZERO, _HALF, _ONE, _TWO, _D2R_ARRAY, _CRUISE, _BACKOFF, _TURN = (np.array(x) for x in (
+    0.0, 0.5, 1.0, 2.0, _D2R, mo.PHASE_CRUISE, mo.PHASE_BACKOFF, mo.PHASE_TURN))
 
 
 class _Constants(NamedTuple):

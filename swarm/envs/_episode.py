@@ -12,7 +12,6 @@ from swarm.envs.sim import (
     ActionDecoder,
     ForagingSim,
     Rewards,
-    action_bounds,
     observation_bounds,
 )
 from swarm.run import SEED_LIMIT
@@ -57,7 +56,7 @@ class Episodes:
         s, wp = self.scenario, self.sim.world.wp
         return (observation_bounds(wp, self.sim.n_pucks, s.arena.width, s.arena.height,
                                    self.max_steps),
-                action_bounds(self.action_mode, wp))
+                (self.decode.low, self.decode.high))
 
     def new_episode(self, seed: int | None) -> ForagingSim:
         if seed is not None:

@@ -112,18 +112,13 @@ def uniform_array(seed: int, stream: int, robot: np.ndarray | int, step: int,
     """``uniform`` over arrays: the draw of every robot index in ``robot`` (any shape,
     integers >= -1) at one step, broadcast against ``draw``: the compiled ``uniform`` of
     each element, in one compiled loop (about a microsecond for a step's draws). The
-    common shapes, robots (k,) with one draw or robots (k, 1) against draws (1, m),
-    skip ``np.broadcast_arrays``, which costs more than the draws."""
+    common shapes, robots of any shape with one draw or robots (k, 1) against draws
+    (1, m), skip ``np.broadcast_arrays``, which costs more than the draws."""
     robot, draw = _int64_array(robot), _int64_array(draw)
     seed, stream, step = int(seed), int(stream), int(step)
-    if draw.ndim == 0 and robot.ndim == 1:   # one draw of each robot: no reshapes
-        out = np.empty(robot.shape[0])
-        _uniform_robots(seed, stream, robot, step, int(draw), out)
-        return out
-    if draw.ndim == 0:
+    if draw.ndim == 0:   # one draw of each robot
         out = np.empty(robot.shape)
-        _uniform_outer(seed, stream, robot.reshape(-1), step, draw.reshape(1),
-                       out.reshape(-1, 1))
+        _uniform_robots(seed, stream, robot.reshape(-1), step, int(draw), out.reshape(-1))
         return out
     r_shape, d_shape = robot.shape, draw.shape
     if robot.ndim == 2 and draw.ndim == 2 and r_shape[1] == 1 and d_shape[0] == 1:
